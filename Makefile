@@ -1,0 +1,44 @@
+# `make demo` and `make test` do all set-up themselves on a fresh machine:
+# create .venv, install the pinned dependencies and the project, then run.
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.cablekit-deps
+EDITABLE := --config-settings editable_mode=strict
+
+.PHONY: demo test lint typecheck unit bench install urdf clean
+
+$(STAMP): pyproject.toml constraints.txt
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install -q --upgrade "pip>=24" "setuptools>=68" wheel
+	$(BIN)/python -m pip install -q -c constraints.txt -e ".[dev]" $(EDITABLE)
+	touch $(STAMP)
+
+# Strict editable installs link files, so a new module needs a re-link:
+# cheap (no dependency resolution), done before every run.
+install: $(STAMP)
+	$(BIN)/python -m pip install -q --no-deps --no-build-isolation -e . $(EDITABLE)
+
+demo: install
+	$(BIN)/cablekit reproduce all --out out
+
+test: lint typecheck unit
+
+lint: install
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
+
+typecheck: install
+	$(BIN)/mypy
+
+unit: install
+	$(BIN)/pytest
+
+bench: install
+	$(BIN)/python benchmarks/run_all.py
+
+urdf: install
+	$(BIN)/python -m cablekit.robots.generate
+
+clean:
+	rm -rf $(VENV) build *.egg-info out

@@ -1,0 +1,41 @@
+"""cablekit: modelling, analysis and control of cable-driven robots on Pinocchio."""
+
+from pathlib import Path as _Path
+
+# The subpackages live beside this folder in a source checkout (robots/,
+# kinematics/, ... mapped by [tool.setuptools.package-dir]). When Python finds
+# this folder first (a command run from the checkout's root), search the
+# checkout root for them too, so `python -m cablekit...` works there as well.
+_root = _Path(__file__).absolute().parent.parent
+if (_root / "pyproject.toml").is_file() and (_root / "robots" / "__init__.py").is_file():
+    __path__.append(str(_root))
+
+from cablekit.errors import (
+    CablekitError,
+    CablekitWarning,
+    ConfigurationError,
+    FrameNotFoundError,
+    GimbalLockError,
+    SpecError,
+    UnknownRobotError,
+    URDFError,
+)
+from cablekit.robots import BUNDLED_ROBOTS, Cable, CableRobot, load_robot
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "BUNDLED_ROBOTS",
+    "Cable",
+    "CableRobot",
+    "CablekitError",
+    "CablekitWarning",
+    "ConfigurationError",
+    "FrameNotFoundError",
+    "GimbalLockError",
+    "SpecError",
+    "URDFError",
+    "UnknownRobotError",
+    "__version__",
+    "load_robot",
+]

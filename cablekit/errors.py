@@ -1,0 +1,120 @@
+"""Exceptions raised by cablekit.
+
+Every error derives from :class:`CablekitError`, carries the offending values
+as attributes and says in its message what would have been valid.
+"""
+
+from __future__ import annotations
+
+import difflib
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+
+__all__ = [
+    "CablekitError",
+    "CablekitWarning",
+    "ConfigurationError",
+    "FrameNotFoundError",
+    "GimbalLockError",
+    "SpecError",
+    "UnknownRobotError",
+    "URDFError",
+]
+
+
+class CablekitWarning(UserWarning):
+    """Warning category of cablekit (tests turn it into an error)."""
+
+
+class CablekitError(Exception):
+    """Root of every exception raised by cablekit."""
+
+
+def close_matches(name: str, candidates: Iterable[str], n: int = 5) -> list[str]:
+    """Return up to ``n`` names of ``candidates`` that look like ``name``."""
+    return difflib.get_close_matches(name, list(candidates), n=n, cutoff=0.5)
+
+
+def _where(path: str | Path | None, line: int | None) -> str:
+    if path is None:
+        return ""
+    return f"{path}:{line}: " if line is not None else f"{path}: "
+
+
+class UnknownRobotError(CablekitError, KeyError):
+    """A robot name that is neither a bundled robot nor an existing file."""
+
+    def __init__(self, name: str, known: Sequence[str]) -> None:
+        self.name = name
+        self.known = list(known)
+        super().__init__(name)
+
+    def __str__(self) -> str:
+        return (
+            f"unknown robot {self.name!r}: known robots are {', '.join(self.known)}, "
+            "or give the path of a robot spec (.toml) or URDF (.urdf) file"
+        )
+
+
+class FrameNotFoundError(CablekitError, KeyError):
+    """A frame name that the robot's URDF does not define."""
+
+    def __init__(
+        self,
+        frame: str,
+        available: Sequence[str],
+        context: str = "",
+    ) -> None:
+        self.frame = frame
+        self.available = list(available)
+        self.matches = close_matches(frame, self.available)
+        self.context = context
+        super().__init__(frame)
+
+    def __str__(self) -> str:
+        where = f"{self.context}: " if self.context else ""
+        hint = (
+            f"close matches: {', '.join(self.matches)}"
+            if self.matches
+            else f"the model has {len(self.available)} frames, e.g. "
+            + ", ".join(self.available[:8])
+        )
+        return f"{where}frame {self.frame!r} is not in the model; {hint}"
+
+
+class SpecError(CablekitError, ValueError):
+    """A malformed robot spec (file or in-memory description)."""
+
+    def __init__(self, message: str, path: str | Path | None = None, line: int | None = None):
+        self.message = message
+        self.path = None if path is None else Path(path)
+        self.line = line
+        super().__init__(f"{_where(path, line)}{message}")
+
+
+class URDFError(CablekitError, ValueError):
+    """A URDF that cannot be parsed or built into a Pinocchio model."""
+
+    def __init__(self, message: str, path: str | Path | None = None, line: int | None = None):
+        self.message = message
+        self.path = None if path is None else Path(path)
+        self.line = line
+        super().__init__(f"{_where(path, line)}{message}")
+
+
+class ConfigurationError(CablekitError, ValueError):
+    """A configuration (or velocity, acceleration) of the wrong shape or value."""
+
+
+class GimbalLockError(ConfigurationError):
+    """A pose at the singularity of the platform's Euler-angle chain."""
+
+    def __init__(self, joint: str, value: float, sample: int | None = None) -> None:
+        self.joint = joint
+        self.value = value
+        self.sample = sample
+        at = "" if sample is None else f" (sample {sample})"
+        super().__init__(
+            f"gimbal lock{at}: joint {joint!r} = {value!r} rad is at ±pi/2, where the "
+            f"yaw-pitch-roll chain loses a degree of freedom; valid: |{joint}| < pi/2"
+        )

@@ -1,0 +1,37 @@
+"""Reproductions of the seed documents' studies.
+
+A study is a module here with a ``run(out: Path, plots: bool) -> str``
+function (it writes its files into ``out`` and returns a one-screen summary)
+and a ``DESCRIPTION`` string; register it in :data:`STUDIES`.
+"""
+
+from __future__ import annotations
+
+import importlib
+from pathlib import Path
+from typing import NamedTuple
+
+from cablekit.errors import CablekitError
+
+__all__ = ["STUDIES", "Study", "run_study"]
+
+
+class Study(NamedTuple):
+    """A registered study: the module that runs it and what it reproduces."""
+
+    module: str
+    description: str
+
+
+#: Studies by CLI name, in the order ``reproduce all`` runs them.
+STUDIES: dict[str, Study] = {
+    "robots": Study("cablekit.reproduce.robots", "summaries of the bundled robots"),
+}
+
+
+def run_study(name: str, out: Path, plots: bool = True) -> str:
+    """Run the study called ``name``, writing into ``out``; return its summary."""
+    if name not in STUDIES:
+        raise CablekitError(f"unknown study {name!r}; valid: {', '.join(STUDIES)}")
+    module = importlib.import_module(STUDIES[name].module)
+    return str(module.run(Path(out), plots))

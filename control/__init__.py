@@ -1,0 +1,1 @@
+"""Inverse dynamics, tension distribution, stiffness, admittance and simulation."""

@@ -1,0 +1,1 @@
+"""Motor and sensor drivers, emulators, the control loop and logging."""

@@ -1,0 +1,1 @@
+"""Cable geometry (straight, catenary), inverse kinematics and trajectories."""

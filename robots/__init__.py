@@ -1,0 +1,28 @@
+"""Robot descriptions: specs, cable routing and the :class:`CableRobot` loader."""
+
+from cablekit.robots.loader import (
+    BUNDLED_ROBOTS,
+    bundled_spec_path,
+    bundled_urdf_path,
+    example_robot_data_dir,
+    example_robot_urdf,
+    load_robot,
+    robot_from_spec,
+)
+from cablekit.robots.robot import CableRobot
+from cablekit.robots.spec import Cable, RobotSpec, load_spec, parse_spec
+
+__all__ = [
+    "BUNDLED_ROBOTS",
+    "Cable",
+    "CableRobot",
+    "RobotSpec",
+    "bundled_spec_path",
+    "bundled_urdf_path",
+    "example_robot_data_dir",
+    "example_robot_urdf",
+    "load_robot",
+    "load_spec",
+    "parse_spec",
+    "robot_from_spec",
+]

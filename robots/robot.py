@@ -1,0 +1,448 @@
+"""The :class:`CableRobot`: a Pinocchio model plus the cables routed through its frames."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike, NDArray
+
+from cablekit.errors import ConfigurationError, FrameNotFoundError, GimbalLockError
+from cablekit.robots.spec import Cable, check_cables
+from cablekit.robots.urdf import build_model
+
+__all__ = ["CableRobot"]
+
+FloatArray = NDArray[np.float64]
+
+#: |cos(pitch)| below this is reported as gimbal lock [-].
+GIMBAL_TOLERANCE = 1e-9
+#: A route segment shorter than this has no direction [m].
+MIN_SEGMENT = 1e-12
+
+
+class CableRobot:
+    """A rigid-body model (Pinocchio) with cables routed through its frames.
+
+    Every geometric method accepts one configuration ``q`` of shape ``(nq,)``
+    or a batch of shape ``(n, nq)`` and returns results with the same leading
+    axis. Straight-line cable geometry: a cable's length is the sum of the
+    distances between consecutive route frames.
+
+    Attributes:
+        model: The Pinocchio model (world z up, gravity set from the spec).
+        data: A Pinocchio data for ``model``, used by the methods below.
+        name: Robot name.
+        cables: The cables in spec order.
+        urdf_path: The URDF file, or ``None`` for a model built from text.
+    """
+
+    def __init__(
+        self,
+        model: pin.Model,
+        cables: Sequence[Cable] = (),
+        *,
+        name: str | None = None,
+        gravity: float = 9.81,
+        neutral: Sequence[float] | None = None,
+        euler_joints: Sequence[str] = (),
+        urdf_path: Path | None = None,
+    ) -> None:
+        """Wrap ``model`` and check that every cable's route frames exist.
+
+        Args:
+            model: Pinocchio model; its gravity is set to ``-gravity`` along z.
+            cables: Cables routed through frames of ``model``.
+            name: Robot name (defaults to the model's name).
+            gravity: Magnitude of gravity along world -z [m/s^2].
+            neutral: Rest configuration (defaults to Pinocchio's neutral).
+            euler_joints: (yaw, pitch, roll) joint names; configurations with
+                the pitch at +-pi/2 raise :class:`GimbalLockError`.
+            urdf_path: Where the model came from.
+
+        Raises:
+            FrameNotFoundError: A route names a frame the model lacks.
+            SpecError: Duplicate cable names.
+            ConfigurationError: ``neutral`` or ``euler_joints`` do not fit the model.
+        """
+        self.model = model
+        self.model.gravity.linear = np.array([0.0, 0.0, -float(gravity)])
+        self.data = model.createData()
+        self.name = name or model.name
+        self.urdf_path = urdf_path
+        self.cables = check_cables(list(cables))
+        self.frame_names = [f.name for f in model.frames]
+        self._route_ids = [
+            np.array([self.frame_id(f, context=f"{self.name}: cable {c.name!r}") for f in c.route])
+            for c in self.cables
+        ]
+        self._build_segments()
+        self._neutral = self._initial_neutral(neutral)
+        self._pitch_index = self._euler_pitch(euler_joints)
+
+    @classmethod
+    def from_urdf(
+        cls,
+        urdf: str | Path,
+        cables: Sequence[Cable] = (),
+        *,
+        name: str | None = None,
+        gravity: float = 9.81,
+        neutral: Sequence[float] | None = None,
+        euler_joints: Sequence[str] = (),
+    ) -> CableRobot:
+        """Build a robot from a URDF file path or URDF XML text."""
+        model, path = build_model(urdf)
+        return cls(
+            model,
+            cables,
+            name=name,
+            gravity=gravity,
+            neutral=neutral,
+            euler_joints=euler_joints,
+            urdf_path=path,
+        )
+
+    # -- structure ---------------------------------------------------------
+
+    def _build_segments(self) -> None:
+        """Index every route segment once, for vectorised geometry."""
+        used = sorted({int(i) for ids in self._route_ids for i in ids})
+        self._used_frames = np.array(used, dtype=int)
+        slot = {fid: k for k, fid in enumerate(used)}
+        seg_a, seg_b, seg_cable = [], [], []
+        for c, ids in enumerate(self._route_ids):
+            for a, b in zip(ids[:-1], ids[1:]):
+                seg_a.append(slot[int(a)])
+                seg_b.append(slot[int(b)])
+                seg_cable.append(c)
+        self._seg_a = np.array(seg_a, dtype=int)
+        self._seg_b = np.array(seg_b, dtype=int)
+        self._seg_cable = np.array(seg_cable, dtype=int)
+        incidence = np.zeros((len(self.cables), len(seg_a)))
+        incidence[self._seg_cable, np.arange(len(seg_a))] = 1.0
+        self._incidence = incidence
+
+    def _initial_neutral(self, neutral: Sequence[float] | None) -> FloatArray:
+        if neutral is None:
+            return np.asarray(pin.neutral(self.model), dtype=float)
+        q = np.asarray(neutral, dtype=float)
+        if q.shape != (self.model.nq,):
+            raise ConfigurationError(
+                f"{self.name}: neutral has {q.size} values; the model has nq = {self.model.nq}"
+            )
+        return q
+
+    def _euler_pitch(self, euler_joints: Sequence[str]) -> int | None:
+        if not euler_joints:
+            return None
+        if len(euler_joints) != 3:
+            raise ConfigurationError(
+                f"{self.name}: euler_joints must name 3 joints (yaw, pitch, roll), "
+                f"got {list(euler_joints)}"
+            )
+        pitch = euler_joints[1]
+        if not self.model.existJointName(pitch):
+            names = list(self.model.names)[1:]
+            raise FrameNotFoundError(pitch, names, context=f"{self.name}: euler joint")
+        joint = self.model.joints[self.model.getJointId(pitch)]
+        if joint.nq != 1:
+            raise ConfigurationError(f"{self.name}: euler joint {pitch!r} must have nq = 1")
+        return int(joint.idx_q)
+
+    @property
+    def nq(self) -> int:
+        """Size of a configuration vector."""
+        return int(self.model.nq)
+
+    @property
+    def nv(self) -> int:
+        """Size of a velocity vector."""
+        return int(self.model.nv)
+
+    @property
+    def num_cables(self) -> int:
+        """Number of cables m."""
+        return len(self.cables)
+
+    @property
+    def cable_names(self) -> list[str]:
+        """Cable names in spec order."""
+        return [c.name for c in self.cables]
+
+    @property
+    def joint_names(self) -> list[str]:
+        """Names of the joints, in q order (the universe excluded)."""
+        return list(self.model.names)[1:]
+
+    @property
+    def gravity(self) -> float:
+        """Magnitude of gravity along world -z [m/s^2]."""
+        return float(-self.model.gravity.linear[2])
+
+    @property
+    def tension_bounds(self) -> tuple[FloatArray, FloatArray]:
+        """Lower and upper tension bounds of every cable, each ``(m,)`` [N]."""
+        lo = np.array([c.tension_min for c in self.cables])
+        hi = np.array([c.tension_max for c in self.cables])
+        return lo, hi
+
+    def neutral(self) -> FloatArray:
+        """Rest configuration, shape ``(nq,)``."""
+        return self._neutral.copy()
+
+    def frame_id(self, frame: str, context: str = "") -> int:
+        """Index of the frame called ``frame``.
+
+        Raises:
+            FrameNotFoundError: No such frame; the message lists close matches.
+        """
+        if not isinstance(frame, str) or not self.model.existFrame(frame):
+            raise FrameNotFoundError(str(frame), self.frame_names, context=context or self.name)
+        return int(self.model.getFrameId(frame))
+
+    def cable_route(self, cable: str) -> tuple[str, ...]:
+        """Frame names of the route of the cable called ``cable``."""
+        for c in self.cables:
+            if c.name == cable:
+                return c.route
+        raise FrameNotFoundError(cable, self.cable_names, context=f"{self.name}: cable")
+
+    def __repr__(self) -> str:
+        """Short description."""
+        return (
+            f"CableRobot({self.name!r}, nq={self.nq}, nv={self.nv}, "
+            f"cables={self.num_cables}, frames={len(self.frame_names)})"
+        )
+
+    # -- input checking ----------------------------------------------------
+
+    def _check(self, x: ArrayLike, size: int, what: str) -> tuple[FloatArray, bool]:
+        """Return ``x`` as ``(n, size)`` and whether it was batched."""
+        try:
+            arr = np.asarray(x, dtype=float)
+        except (TypeError, ValueError):
+            raise ConfigurationError(
+                f"{self.name}: {what} must be an array of numbers, got {type(x).__name__}"
+            ) from None
+        batched = arr.ndim == 2
+        if arr.ndim not in (1, 2) or arr.shape[-1] != size:
+            raise ConfigurationError(
+                f"{self.name}: {what} must have shape ({size},) or (n, {size}); got {arr.shape}"
+            )
+        arr2 = arr.reshape(-1, size)
+        bad = ~np.isfinite(arr2)
+        if bad.any():
+            sample, index = (int(i) for i in np.argwhere(bad)[0])
+            names = self.joint_names if size == self.nq else [str(i) for i in range(size)]
+            label = names[index] if len(names) == size else str(index)
+            at = f"sample {sample}, " if batched else ""
+            raise ConfigurationError(
+                f"{self.name}: {what} has a non-finite value ({arr2[sample, index]}) at "
+                f"{at}index {index} ({label!r}); every entry must be finite"
+            )
+        return arr2, batched
+
+    def check_configuration(self, q: ArrayLike) -> tuple[FloatArray, bool]:
+        """Validate ``q``: returns it as ``(n, nq)`` and whether it was batched.
+
+        Raises:
+            ConfigurationError: Wrong shape, NaN or infinity.
+            GimbalLockError: The Euler pitch joint at +-pi/2.
+        """
+        qs, batched = self._check(q, self.nq, "q")
+        if self._pitch_index is not None:
+            pitch = qs[:, self._pitch_index]
+            locked = np.abs(np.cos(pitch)) < GIMBAL_TOLERANCE
+            if locked.any():
+                k = int(np.argmax(locked))
+                name = self.joint_names[self._pitch_of_joint()]
+                raise GimbalLockError(name, float(pitch[k]), k if batched else None)
+        return qs, batched
+
+    def _pitch_of_joint(self) -> int:
+        for j in range(1, self.model.njoints):
+            if self.model.joints[j].idx_q == self._pitch_index:
+                return j - 1
+        raise AssertionError("pitch joint index out of the model")  # pragma: no cover
+
+    def check_velocity(self, v: ArrayLike, what: str = "v") -> tuple[FloatArray, bool]:
+        """Validate a velocity-sized vector (``v``, ``a``, ``tau``): ``(n, nv)``."""
+        return self._check(v, self.nv, what)
+
+    # -- kinematics --------------------------------------------------------
+
+    def _fk(self, q: FloatArray) -> None:
+        pin.framesForwardKinematics(self.model, self.data, q)
+
+    def frame_placement(self, q: ArrayLike, frame: str) -> pin.SE3 | list[pin.SE3]:
+        """Placement ``oMf`` of ``frame`` in the world (a list for a batch)."""
+        fid = self.frame_id(frame)
+        qs, batched = self.check_configuration(q)
+        out = []
+        for qi in qs:
+            self._fk(qi)
+            out.append(pin.SE3(self.data.oMf[fid]))
+        return out if batched else out[0]
+
+    def frame_position(self, q: ArrayLike, frame: str) -> FloatArray:
+        """World position of ``frame`` [m]: ``(3,)`` or ``(n, 3)``."""
+        fid = self.frame_id(frame)
+        qs, batched = self.check_configuration(q)
+        out = np.empty((len(qs), 3))
+        for k, qi in enumerate(qs):
+            self._fk(qi)
+            out[k] = self.data.oMf[fid].translation
+        return out if batched else out[0]
+
+    def frame_jacobian(
+        self,
+        q: ArrayLike,
+        frame: str,
+        reference: pin.ReferenceFrame = pin.LOCAL_WORLD_ALIGNED,
+    ) -> FloatArray:
+        """Frame Jacobian ``(6, nv)`` (or ``(n, 6, nv)``), linear rows first."""
+        fid = self.frame_id(frame)
+        qs, batched = self.check_configuration(q)
+        out = np.empty((len(qs), 6, self.nv))
+        for k, qi in enumerate(qs):
+            pin.computeJointJacobians(self.model, self.data, qi)
+            pin.updateFramePlacements(self.model, self.data)
+            out[k] = pin.getFrameJacobian(self.model, self.data, fid, reference)
+        return out if batched else out[0]
+
+    def _route_frames(self, qs: FloatArray, jacobians: bool) -> tuple[FloatArray, FloatArray | None]:
+        """Positions ``(n, F, 3)`` and point Jacobians ``(n, F, 3, nv)`` of route frames."""
+        n, frames = len(qs), self._used_frames
+        pos = np.empty((n, len(frames), 3))
+        jac = np.empty((n, len(frames), 3, self.nv)) if jacobians else None
+        for k, qi in enumerate(qs):
+            if jac is None:
+                self._fk(qi)
+            else:
+                pin.computeJointJacobians(self.model, self.data, qi)
+                pin.updateFramePlacements(self.model, self.data)
+            for s, fid in enumerate(frames.tolist()):
+                pos[k, s] = self.data.oMf[fid].translation
+                if jac is not None:
+                    jac[k, s] = pin.getFrameJacobian(
+                        self.model, self.data, fid, pin.LOCAL_WORLD_ALIGNED
+                    )[:3]
+        return pos, jac
+
+    def _segments(self, pos: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """Segment vectors b - a ``(n, S, 3)`` and lengths ``(n, S)``; no zero length."""
+        delta = pos[:, self._seg_b] - pos[:, self._seg_a]
+        length = np.linalg.norm(delta, axis=-1)
+        short = length < MIN_SEGMENT
+        if short.any():
+            k, s = (int(i) for i in np.argwhere(short)[0])
+            cable = self.cables[int(self._seg_cable[s])]
+            a = self.frame_names[int(self._used_frames[self._seg_a[s]])]
+            b = self.frame_names[int(self._used_frames[self._seg_b[s]])]
+            raise ConfigurationError(
+                f"{self.name}: cable {cable.name!r} segment {a!r} -> {b!r} has length "
+                f"{length[k, s]:.3g} m at sample {k}; its direction is undefined "
+                f"(valid: > {MIN_SEGMENT} m)"
+            )
+        return delta, length
+
+    def route_points(self, q: ArrayLike) -> list[FloatArray]:
+        """World positions of each cable's route frames [m].
+
+        Returns:
+            One array per cable, ``(k_i, 3)`` (or ``(n, k_i, 3)`` for a batch),
+            winch end first.
+        """
+        qs, batched = self.check_configuration(q)
+        pos, _ = self._route_frames(qs, jacobians=False)
+        slot = {int(fid): s for s, fid in enumerate(self._used_frames)}
+        out = []
+        for ids in self._route_ids:
+            pts = pos[:, [slot[int(i)] for i in ids]]
+            out.append(pts if batched else pts[0])
+        return out
+
+    def cable_lengths(self, q: ArrayLike) -> FloatArray:
+        """Straight-line path length of every cable [m]: ``(m,)`` or ``(n, m)``."""
+        qs, batched = self.check_configuration(q)
+        pos, _ = self._route_frames(qs, jacobians=False)
+        _, seg_len = self._segments(pos)
+        lengths = seg_len @ self._incidence.T
+        return lengths if batched else lengths[0]
+
+    def cable_jacobian(self, q: ArrayLike) -> FloatArray:
+        """Cable length Jacobian ``J`` with ``dl/dt = J v``: ``(m, nv)`` or ``(n, m, nv)``.
+
+        For each segment from frame a to frame b with unit vector u = (b - a)/|b - a|,
+        the rate of its length is ``u . (v_b - v_a)``; a cable sums its segments.
+        """
+        qs, batched = self.check_configuration(q)
+        pos, jac = self._route_frames(qs, jacobians=True)
+        assert jac is not None
+        delta, seg_len = self._segments(pos)
+        unit = delta / seg_len[..., None]
+        djac = jac[:, self._seg_b] - jac[:, self._seg_a]
+        seg_rows = np.einsum("nsk,nskv->nsv", unit, djac)
+        out = np.einsum("ms,nsv->nmv", self._incidence, seg_rows)
+        return out if batched else out[0]
+
+    # -- dynamics ------------------------------------------------------------
+
+    def mass_matrix(self, q: ArrayLike) -> FloatArray:
+        """Joint-space mass matrix M(q) [kg, kg m, kg m^2]: ``(nv, nv)`` or ``(n, nv, nv)``."""
+        qs, batched = self.check_configuration(q)
+        out = np.empty((len(qs), self.nv, self.nv))
+        for k, qi in enumerate(qs):
+            upper = np.triu(pin.crba(self.model, self.data, qi))
+            out[k] = upper + np.triu(upper, 1).T
+        return out if batched else out[0]
+
+    def coriolis_matrix(self, q: ArrayLike, v: ArrayLike) -> FloatArray:
+        """Coriolis matrix C(q, v) with C v the Coriolis and centrifugal forces."""
+        qs, vs, batched = self._qv(q, v)
+        out = np.empty((len(qs), self.nv, self.nv))
+        for k, (qi, vi) in enumerate(zip(qs, vs)):
+            out[k] = pin.computeCoriolisMatrix(self.model, self.data, qi, vi)
+        return out if batched else out[0]
+
+    def generalized_gravity(self, q: ArrayLike) -> FloatArray:
+        """Generalized gravity g(q) [N, N m]: ``(nv,)`` or ``(n, nv)``."""
+        qs, batched = self.check_configuration(q)
+        out = np.array([pin.computeGeneralizedGravity(self.model, self.data, qi) for qi in qs])
+        return out if batched else out[0]
+
+    def nonlinear_effects(self, q: ArrayLike, v: ArrayLike) -> FloatArray:
+        """C(q, v) v + g(q): ``(nv,)`` or ``(n, nv)``."""
+        qs, vs, batched = self._qv(q, v)
+        out = np.array(
+            [pin.nonLinearEffects(self.model, self.data, qi, vi) for qi, vi in zip(qs, vs)]
+        )
+        return out if batched else out[0]
+
+    def rnea(self, q: ArrayLike, v: ArrayLike, a: ArrayLike) -> FloatArray:
+        """Inverse dynamics tau = M a + C v + g: ``(nv,)`` or ``(n, nv)``."""
+        qs, vs, batched = self._qv(q, v)
+        acc, a_batched = self.check_velocity(a, "a")
+        if len(acc) != len(qs) or a_batched != batched:
+            raise ConfigurationError(
+                f"{self.name}: a has shape {np.shape(a)}; it must match q, shape {np.shape(q)[:-1]}"
+                f" + ({self.nv},)"
+            )
+        out = np.array(
+            [pin.rnea(self.model, self.data, qi, vi, ai) for qi, vi, ai in zip(qs, vs, acc)]
+        )
+        return out if batched else out[0]
+
+    def _qv(self, q: ArrayLike, v: ArrayLike) -> tuple[FloatArray, FloatArray, bool]:
+        qs, batched = self.check_configuration(q)
+        vs, v_batched = self.check_velocity(v)
+        if len(vs) != len(qs) or v_batched != batched:
+            raise ConfigurationError(
+                f"{self.name}: v has shape {np.shape(v)}; it must match q, shape "
+                f"{np.shape(q)[:-1]} + ({self.nv},)"
+            )
+        return qs, vs, batched
+

@@ -1,0 +1,1 @@
+"""URDF descriptions of the bundled robots (package data, generated; see ``make urdf``)."""

@@ -19,6 +19,9 @@ __all__ = [
     "SpecError",
     "UnknownRobotError",
     "URDFError",
+    "CableModelError",
+    "CatenaryError",
+    "TensionBoundsError",
 ]
 
 
@@ -118,3 +121,32 @@ class GimbalLockError(ConfigurationError):
             f"gimbal lock{at}: joint {joint!r} = {value!r} rad is at ±pi/2, where the "
             f"yaw-pitch-roll chain loses a degree of freedom; valid: |{joint}| < pi/2"
         )
+
+
+class TensionBoundsError(CablekitError, ValueError):
+    """Tension bounds or a tension-distribution problem that make no sense (min > max, NaN)."""
+
+
+class CableModelError(CablekitError, ValueError):
+    """An unknown cable model name; the message lists the valid ones."""
+
+    def __init__(self, name: str, valid: Sequence[str]) -> None:
+        self.name = name
+        self.valid = list(valid)
+        self.matches = close_matches(str(name), self.valid)
+        hint = f" (did you mean {self.matches[0]!r}?)" if self.matches else ""
+        super().__init__(
+            f"unknown cable model {name!r}{hint}; valid: {', '.join(map(repr, self.valid))}"
+        )
+
+
+class CatenaryError(CablekitError, ValueError):
+    """Impossible catenary input (span <= 0, H <= 0, L0 shorter than the chord, NaN)."""
+
+    def __init__(
+        self, message: str, cable: str | None = None, values: dict[str, object] | None = None
+    ) -> None:
+        self.cable = cable
+        self.values = dict(values or {})
+        where = f"cable {cable!r}: " if cable else ""
+        super().__init__(f"{where}{message}")

@@ -28,8 +28,10 @@ lint: install
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 
+# mypy runs outside the checkout so it resolves cablekit through the
+# installed link tree (the subpackages are mapped folders).
 typecheck: install
-	$(BIN)/mypy
+	cd $(VENV) && bin/mypy --config-file ../pyproject.toml -p cablekit
 
 unit: install
 	$(BIN)/pytest

@@ -1,6 +1,13 @@
 """cablekit: modelling, analysis and control of cable-driven robots on Pinocchio."""
 
+import warnings as _warnings
 from pathlib import Path as _Path
+
+# Pinocchio 3.8 imports its collision library under its old name and warns
+# about it; the warning is not actionable by cablekit users.
+with _warnings.catch_warnings():
+    _warnings.filterwarnings("ignore", "Please update your 'hppfcl'", DeprecationWarning)
+    import pinocchio as _pinocchio  # noqa: F401
 
 # The subpackages live beside this folder in a source checkout (robots/,
 # kinematics/, ... mapped by [tool.setuptools.package-dir]). When Python finds
@@ -10,7 +17,7 @@ _root = _Path(__file__).absolute().parent.parent
 if (_root / "pyproject.toml").is_file() and (_root / "robots" / "__init__.py").is_file():
     __path__.append(str(_root))
 
-from cablekit.errors import (
+from cablekit.errors import (  # noqa: E402  (after the __path__ set-up)
     CablekitError,
     CablekitWarning,
     ConfigurationError,
@@ -20,7 +27,7 @@ from cablekit.errors import (
     UnknownRobotError,
     URDFError,
 )
-from cablekit.robots import BUNDLED_ROBOTS, Cable, CableRobot, load_robot
+from cablekit.robots import BUNDLED_ROBOTS, Cable, CableRobot, load_robot  # noqa: E402
 
 __version__ = "0.1.0"
 

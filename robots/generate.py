@@ -85,11 +85,7 @@ def _moving(
 
 def _robot(name: str, parts: Iterable[str]) -> str:
     body = "\n".join(parts)
-    return (
-        '<?xml version="1.0"?>\n'
-        f"<!-- {HEADER} -->\n"
-        f'<robot name="{name}">\n{body}\n</robot>\n'
-    )
+    return f'<?xml version="1.0"?>\n<!-- {HEADER} -->\n<robot name="{name}">\n{body}\n</robot>\n'
 
 
 def platform_urdf(p: PlatformParams) -> str:
@@ -143,7 +139,9 @@ def arm_urdf(p: ArmParams) -> str:
             beta = math.radians(30.0 * idx)
             hole = f"{name}_h{idx:02d}"
             parts.append(_link(hole))
-            parts.append(_fixed(f"{hole}_fixed", name, hole, (0.0, r * math.cos(beta), r * math.sin(beta))))
+            parts.append(
+                _fixed(f"{hole}_fixed", name, hole, (0.0, r * math.cos(beta), r * math.sin(beta)))
+            )
 
     for k in range(1, p.modules + 1):
         parent = "base" if k == 1 else f"link{k - 1}"
@@ -152,11 +150,21 @@ def arm_urdf(p: ArmParams) -> str:
         cross, link = f"m{k}_cross", f"link{k}"
         parts.append(_link(cross))
         parts.append(
-            _moving(f"m{k}_{first}", "revolute", parent, cross, origin, _AXES[_ROT_AXIS[first]], limit)
+            _moving(
+                f"m{k}_{first}", "revolute", parent, cross, origin, _AXES[_ROT_AXIS[first]], limit
+            )
         )
         parts.append(_link(link, _inertial(m, (0.5 * L, 0.0, 0.0), link_inertia)))
         parts.append(
-            _moving(f"m{k}_{second}", "revolute", cross, link, (0, 0, 0), _AXES[_ROT_AXIS[second]], limit)
+            _moving(
+                f"m{k}_{second}",
+                "revolute",
+                cross,
+                link,
+                (0, 0, 0),
+                _AXES[_ROT_AXIS[second]],
+                limit,
+            )
         )
         disc(f"j{k}_prox", parent, origin[0] - h)
         disc(f"j{k}_dist", link, h)

@@ -313,7 +313,9 @@ class CableRobot:
             out[k] = pin.getFrameJacobian(self.model, self.data, fid, reference)
         return out if batched else out[0]
 
-    def _route_frames(self, qs: FloatArray, jacobians: bool) -> tuple[FloatArray, FloatArray | None]:
+    def _route_frames(
+        self, qs: FloatArray, jacobians: bool
+    ) -> tuple[FloatArray, FloatArray | None]:
         """Positions ``(n, F, 3)`` and point Jacobians ``(n, F, 3, nv)`` of route frames."""
         n, frames = len(qs), self._used_frames
         pos = np.empty((n, len(frames), 3))
@@ -445,4 +447,3 @@ class CableRobot:
                 f"{np.shape(q)[:-1]} + ({self.nv},)"
             )
         return qs, vs, batched
-

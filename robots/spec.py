@@ -87,7 +87,9 @@ class Cable:
         ]
         for key, value, valid, ok in checks:
             if not isinstance(value, (int, float)) or math.isnan(value) or not ok(value):
-                raise SpecError(f"cable {self.name!r}: {key} = {value!r} is invalid; valid: {valid}")
+                raise SpecError(
+                    f"cable {self.name!r}: {key} = {value!r} is invalid; valid: {valid}"
+                )
         if self.tension_min > self.tension_max:
             raise SpecError(
                 f"cable {self.name!r}: tension_min = {self.tension_min} N > "
@@ -135,7 +137,9 @@ def _number(value: Any, where: str, path: Path | None, line: int | None) -> floa
     return float(value)
 
 
-def parse_spec(text: str, path: Path | None = None, bundled_urdf_dir: Path | None = None) -> RobotSpec:
+def parse_spec(
+    text: str, path: Path | None = None, bundled_urdf_dir: Path | None = None
+) -> RobotSpec:
     """Parse the TOML ``text`` of a robot spec.
 
     Args:
@@ -153,6 +157,8 @@ def parse_spec(text: str, path: Path | None = None, bundled_urdf_dir: Path | Non
     except tomllib.TOMLDecodeError as exc:
         match = re.search(r"line (\d+)", str(exc))
         line = int(match.group(1)) if match else None
+        if line is None and "end of document" in str(exc):
+            line = max(1, len(text.splitlines()))
         raise SpecError(f"invalid TOML: {exc}", path, line) from None
     for key in raw:
         if key not in _TOP_KEYS:
@@ -166,7 +172,9 @@ def parse_spec(text: str, path: Path | None = None, bundled_urdf_dir: Path | Non
             raise SpecError(f"missing required key {key!r}", path)
     name = raw["name"]
     if not isinstance(name, str) or not name:
-        raise SpecError(f"name must be a non-empty string, got {name!r}", path, _line_of(text, r"^\s*name\s*="))
+        raise SpecError(
+            f"name must be a non-empty string, got {name!r}", path, _line_of(text, r"^\s*name\s*=")
+        )
     urdf = _resolve_urdf(raw["urdf"], path, bundled_urdf_dir, _line_of(text, r"^\s*urdf\s*="))
     gravity = _number(raw.get("gravity", 9.81), "gravity", path, _line_of(text, r"^\s*gravity\s*="))
     if not (gravity >= 0 and math.isfinite(gravity)):
@@ -178,7 +186,9 @@ def parse_spec(text: str, path: Path | None = None, bundled_urdf_dir: Path | Non
             raise SpecError(f"neutral must be a list of numbers, got {neutral!r}", path, line)
         neutral = tuple(_number(v, "neutral entry", path, line) for v in neutral)
     euler = raw.get("euler_joints", [])
-    if not (isinstance(euler, list) and len(euler) in (0, 3) and all(isinstance(e, str) for e in euler)):
+    if not (
+        isinstance(euler, list) and len(euler) in (0, 3) and all(isinstance(e, str) for e in euler)
+    ):
         raise SpecError(
             f"euler_joints must list 3 joint names (yaw, pitch, roll), got {euler!r}",
             path,

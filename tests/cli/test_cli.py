@@ -1,0 +1,69 @@
+"""The `cablekit` console script and its subcommands."""
+
+import importlib
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from cablekit.cli import build_parser, main
+from cablekit.commands import COMMANDS
+
+SUBCOMMANDS = sorted(build_parser()._subparsers._group_actions[0].choices)  # type: ignore[union-attr]
+
+
+def console_script() -> str:
+    path = Path(sys.executable).with_name("cablekit")
+    assert path.is_file(), "the console script is installed next to the interpreter"
+    return str(path)
+
+
+def test_help_lists_every_subcommand() -> None:
+    result = subprocess.run(
+        [console_script(), "--help"], capture_output=True, text=True, timeout=60
+    )
+    assert result.returncode == 0
+    assert len(SUBCOMMANDS) == len(COMMANDS) >= 2
+    for name in SUBCOMMANDS:
+        assert f"    {name}" in result.stdout
+
+
+@pytest.mark.parametrize("name", SUBCOMMANDS)
+def test_every_subcommand_has_help(name: str, capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as info:
+        main([name, "--help"])
+    assert info.value.code == 0
+    assert f"usage: cablekit {name}" in capsys.readouterr().out
+
+
+def test_commands_registry_modules_register() -> None:
+    for module in COMMANDS:
+        assert callable(importlib.import_module(module).register)
+
+
+def test_info_prints_summaries(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["info", "arm8", "cdpr6"]) == 0
+    out = capsys.readouterr().out
+    assert "arm8:" in out and "12 cables" in out and "cdpr6:" in out
+    assert "m4_c2=0.352" in out
+
+
+def test_info_unknown_robot_is_a_clean_error(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["info", "nope"]) == 2
+    assert "cablekit: error: unknown robot 'nope'" in capsys.readouterr().err
+
+
+def test_reproduce_robots_writes_summary(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["reproduce", "robots", "--out", str(tmp_path / "o")]) == 0
+    text = (tmp_path / "o" / "robots.txt").read_text()
+    assert text.count("cables") == 3
+
+
+def test_reproduce_unwritable_output(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    assert main(["reproduce", "robots", "--out", str(blocker / "sub")]) == 2
+    assert "cannot create output folder" in capsys.readouterr().err

@@ -22,6 +22,8 @@ __all__ = [
     "CableModelError",
     "CatenaryError",
     "TensionBoundsError",
+    "IKError",
+    "StiffnessError",
 ]
 
 
@@ -150,3 +152,11 @@ class CatenaryError(CablekitError, ValueError):
         self.values = dict(values or {})
         where = f"cable {cable!r}: " if cable else ""
         super().__init__(f"{where}{message}")
+
+
+class IKError(CablekitError, ValueError):
+    """Inverse-kinematics input that cannot be solved for (NaN target, wrong shape)."""
+
+
+class StiffnessError(CablekitError, ValueError):
+    """Stiffness input that makes no sense (tensions of the wrong shape or negative)."""

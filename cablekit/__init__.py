@@ -26,6 +26,7 @@ from cablekit.errors import (  # noqa: E402  (after the __path__ set-up)
     IKError,
     SpecError,
     StiffnessError,
+    TrajectoryError,
     UnknownRobotError,
     URDFError,
 )
@@ -45,6 +46,7 @@ __all__ = [
     "IKError",
     "SpecError",
     "StiffnessError",
+    "TrajectoryError",
     "URDFError",
     "UnknownRobotError",
     "__version__",

@@ -24,6 +24,7 @@ __all__ = [
     "TensionBoundsError",
     "IKError",
     "StiffnessError",
+    "TrajectoryError",
 ]
 
 
@@ -160,3 +161,20 @@ class IKError(CablekitError, ValueError):
 
 class StiffnessError(CablekitError, ValueError):
     """Stiffness input that makes no sense (tensions of the wrong shape or negative)."""
+
+
+class TrajectoryError(CablekitError, ValueError):
+    """Trajectory-planning input out of range (limits <= 0, NaN, dt longer than the move).
+
+    Attributes:
+        name: The offending parameter.
+        value: Its value.
+        valid: The valid range, in words.
+    """
+
+    def __init__(self, name: str, value: object, valid: str, context: str = "") -> None:
+        self.name = name
+        self.value = value
+        self.valid = valid
+        where = f"{context}: " if context else ""
+        super().__init__(f"{where}{name} = {value!r} is not valid; valid: {valid}")

@@ -111,6 +111,12 @@ class CableRobot:
         """Index every route segment once, for vectorised geometry."""
         used = sorted({int(i) for ids in self._route_ids for i in ids})
         self._used_frames = np.array(used, dtype=int)
+        parents = [int(self.model.frames[f].parentJoint) for f in used]
+        self._route_joints = sorted(set(parents))
+        self._route_group = np.array([self._route_joints.index(j) for j in parents], dtype=int)
+        self._route_offset = np.array(
+            [self.model.frames[f].placement.translation for f in used]
+        ).reshape(-1, 3)
         slot = {fid: k for k, fid in enumerate(used)}
         seg_a, seg_b, seg_cable = [], [], []
         for c, ids in enumerate(self._route_ids):
@@ -316,23 +322,39 @@ class CableRobot:
     def _route_frames(
         self, qs: FloatArray, jacobians: bool
     ) -> tuple[FloatArray, FloatArray | None]:
-        """Positions ``(n, F, 3)`` and point Jacobians ``(n, F, 3, nv)`` of route frames."""
-        n, frames = len(qs), self._used_frames
-        pos = np.empty((n, len(frames), 3))
-        jac = np.empty((n, len(frames), 3, self.nv)) if jacobians else None
+        """Positions ``(n, F, 3)`` and point Jacobians ``(n, F, 3, nv)`` of route frames.
+
+        Frames are grouped by their parent joint: one joint placement and one
+        joint Jacobian per group, then p = o + R r and J_p = J_v - [p - o]x J_w
+        for all its frames at once (what ``getFrameJacobian`` does frame by frame).
+        """
+        n, joints = len(qs), self._route_joints
+        rot = np.empty((n, len(joints), 3, 3))
+        origin = np.empty((n, len(joints), 3))
+        jac_joint = np.zeros((n, len(joints), 6, self.nv)) if jacobians else None
         for k, qi in enumerate(qs):
-            if jac is None:
-                self._fk(qi)
+            if jac_joint is None:
+                pin.forwardKinematics(self.model, self.data, qi)
             else:
                 pin.computeJointJacobians(self.model, self.data, qi)
-                pin.updateFramePlacements(self.model, self.data)
-            for s, fid in enumerate(frames.tolist()):
-                pos[k, s] = self.data.oMf[fid].translation
-                if jac is not None:
-                    jac[k, s] = pin.getFrameJacobian(
-                        self.model, self.data, fid, pin.LOCAL_WORLD_ALIGNED
-                    )[:3]
-        return pos, jac
+            for g, joint in enumerate(joints):
+                placement = self.data.oMi[joint]
+                rot[k, g] = placement.rotation
+                origin[k, g] = placement.translation
+                if jac_joint is not None and joint > 0:
+                    jac_joint[k, g] = pin.getJointJacobian(
+                        self.model, self.data, joint, pin.LOCAL_WORLD_ALIGNED
+                    )
+        group = self._route_group
+        lever = np.einsum("nfij,fj->nfi", rot[:, group], self._route_offset)
+        pos = origin[:, group] + lever
+        if jac_joint is None:
+            return pos, None
+        jac_g = jac_joint[:, group]
+        lx, ly, lz = (lever[:, :, i, None] for i in range(3))
+        wx, wy, wz = (jac_g[:, :, 3 + i] for i in range(3))
+        cross = np.stack([ly * wz - lz * wy, lz * wx - lx * wz, lx * wy - ly * wx], axis=2)
+        return pos, jac_g[:, :, :3] - cross
 
     def _segments(self, pos: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Segment vectors b - a ``(n, S, 3)`` and lengths ``(n, S)``; no zero length."""

@@ -29,6 +29,7 @@ from cablekit.errors import (  # noqa: E402  (after the __path__ set-up)
     TrajectoryError,
     UnknownRobotError,
     URDFError,
+    ViewerError,
 )
 from cablekit.robots import BUNDLED_ROBOTS, Cable, CableRobot, load_robot  # noqa: E402
 
@@ -49,6 +50,7 @@ __all__ = [
     "TrajectoryError",
     "URDFError",
     "UnknownRobotError",
+    "ViewerError",
     "__version__",
     "load_robot",
 ]

@@ -25,6 +25,7 @@ __all__ = [
     "IKError",
     "StiffnessError",
     "TrajectoryError",
+    "ViewerError",
 ]
 
 
@@ -178,3 +179,16 @@ class TrajectoryError(CablekitError, ValueError):
         self.valid = valid
         where = f"{context}: " if context else ""
         super().__init__(f"{where}{name} = {value!r} is not valid; valid: {valid}")
+
+
+class ViewerError(CablekitError, ValueError):
+    """A scene that cannot be built or written (bad trajectory file, unwritable path).
+
+    Attributes:
+        path: The offending file, or ``None``.
+    """
+
+    def __init__(self, message: str, path: str | Path | None = None) -> None:
+        self.message = message
+        self.path = None if path is None else Path(path)
+        super().__init__(f"{_where(path, None)}{message}")

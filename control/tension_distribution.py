@@ -135,12 +135,20 @@ class TensionDistributor:
 
     # -- public ------------------------------------------------------------
 
-    def solve(self, W: ArrayLike, w: ArrayLike) -> TensionResult:
+    def solve(
+        self,
+        W: ArrayLike,
+        w: ArrayLike,
+        bounds: tuple[ArrayLike, ArrayLike] | None = None,
+    ) -> TensionResult:
         """Solve min sum d_i t_i^2 s.t. W t = w, t_min <= t <= t_max.
 
         Args:
             W: Wrench matrix ``(k, m)`` or ``(n, k, m)`` [-, m].
             w: Required wrench ``(k,)`` or ``(n, k)`` [N, N m].
+            bounds: Optional per-sample ``(t_min, t_max)``, each broadcastable
+                to ``(n, m)`` [N], replacing the constructor's bounds for this
+                call (sequential QPs change them at every iteration).
 
         Returns:
             A :class:`TensionResult` with a leading sample axis ``n`` (1 for
@@ -151,15 +159,15 @@ class TensionDistributor:
         """
         Ws, ws = self._check(W, w)
         n, k, m = Ws.shape
-        lo, hi = self.t_min, self.t_max
+        lo, hi = self._sample_bounds(bounds, n)
         scale = np.linalg.norm(ws, axis=1)
         scale = np.where(scale > 0, scale, 1.0)
         self.stats = {"direct": 0, "active_set": 0, "osqp": 0}
 
         free = np.ones((n, m), dtype=bool)
         zero = np.zeros((n, m), dtype=bool)
-        t, _, ok = self._equality_solve(Ws, ws, free, zero, zero)
-        inside = ok & self._within(t)
+        t, _, ok = self._equality_solve(Ws, ws, free, zero, zero, lo, hi)
+        inside = ok & self._within(t, lo, hi)
         self.stats["direct"] = int(inside.sum())
         t_unbounded = t.copy()
         done = inside.copy()
@@ -167,27 +175,32 @@ class TensionDistributor:
         todo = np.flatnonzero(~done & ok & (m > k))
         if todo.size:
             t0 = t[todo]
-            t_as, conv = self._active_set(Ws[todo], ws[todo], t0 < lo, t0 > hi)
+            t_as, conv = self._active_set(
+                Ws[todo], ws[todo], t0 < lo[todo], t0 > hi[todo], lo[todo], hi[todo]
+            )
             t[todo[conv]] = t_as[conv]
             done[todo[conv]] = True
             self.stats["active_set"] = int(conv.sum())
 
+        statuses: dict[int, str] = {}
         for i in np.flatnonzero(~done & (m > k)):
-            ti = self._osqp(Ws[i], ws[i])
+            ti = self._osqp(Ws[i], ws[i], lo[i], hi[i])
+            statuses[int(i)] = self.last_status
             if ti is not None:
                 t[i] = ti
                 done[i] = True
                 self.stats["osqp"] += 1
 
         residual = np.linalg.norm(np.einsum("nkm,nm->nk", Ws, t) - ws, axis=1) / scale
-        feasible = done & self._within(t) & (residual <= RESIDUAL_TOL)
+        feasible = done & self._within(t, lo, hi) & (residual <= RESIDUAL_TOL)
         reasons = []
         for i in range(n):
             if feasible[i]:
                 reasons.append("")
                 continue
             t[i] = t_unbounded[i]
-            reasons.append(self._reason(t_unbounded[i], bool(ok[i]), m > k))
+            status = statuses.get(i, "")
+            reasons.append(self._reason(t_unbounded[i], bool(ok[i]), m > k, lo[i], hi[i], status))
         residual = np.linalg.norm(np.einsum("nkm,nm->nk", Ws, t) - ws, axis=1) / scale
         return TensionResult(t, feasible, residual, reasons)
 
@@ -215,13 +228,35 @@ class TensionDistributor:
                 )
         return Wa, wa
 
-    def _within(self, t: FloatArray) -> BoolArray:
-        tol_lo = BOUND_TOL * np.maximum(1.0, np.abs(self.t_min))
-        tol_hi = BOUND_TOL * np.maximum(
-            1.0, np.abs(np.where(np.isfinite(self.t_max), self.t_max, 0))
-        )
-        inside = (t >= self.t_min - tol_lo) & (t <= self.t_max + tol_hi)
-        return np.asarray(inside.all(axis=1))
+    def _sample_bounds(
+        self, bounds: tuple[ArrayLike, ArrayLike] | None, n: int
+    ) -> tuple[FloatArray, FloatArray]:
+        m = self.num_cables
+        if bounds is None:
+            return np.broadcast_to(self.t_min, (n, m)), np.broadcast_to(self.t_max, (n, m))
+        try:
+            lo = np.broadcast_to(np.asarray(bounds[0], dtype=float), (n, m))
+            hi = np.broadcast_to(np.asarray(bounds[1], dtype=float), (n, m))
+        except ValueError:
+            raise TensionBoundsError(
+                f"bounds must broadcast to ({n}, {m}); got shapes {np.shape(bounds[0])} and "
+                f"{np.shape(bounds[1])}"
+            ) from None
+        bad = ~(lo <= hi)
+        if bad.any():
+            s, i = (int(x) for x in np.argwhere(bad)[0])
+            raise TensionBoundsError(
+                f"cable {self.cable_names[i]!r} (sample {s}): t_min = {lo[s, i]} N > t_max = "
+                f"{hi[s, i]} N; valid: t_min <= t_max"
+            )
+        return lo, hi
+
+    @staticmethod
+    def _within(t: FloatArray, lo: FloatArray, hi: FloatArray) -> BoolArray:
+        tol_lo = BOUND_TOL * np.maximum(1.0, np.abs(np.nan_to_num(lo, neginf=0.0)))
+        tol_hi = BOUND_TOL * np.maximum(1.0, np.abs(np.nan_to_num(hi, posinf=0.0)))
+        inside = (t >= lo - tol_lo) & (t <= hi + tol_hi)
+        return np.asarray(inside.all(axis=-1))
 
     def _equality_solve(
         self,
@@ -230,6 +265,8 @@ class TensionDistributor:
         free: BoolArray,
         at_lo: BoolArray,
         at_hi: BoolArray,
+        lo: FloatArray,
+        hi: FloatArray,
     ) -> tuple[FloatArray, FloatArray, BoolArray]:
         """Exact minimiser with the fixed cables at their bounds.
 
@@ -237,7 +274,7 @@ class TensionDistributor:
             The tensions ``(n, m)``, the scaled multipliers ``(n, k)`` (with
             D t_free = W_free^T lam) and whether each system was solvable.
         """
-        fixed = np.where(at_lo, self.t_min, 0.0) + np.where(at_hi, self.t_max, 0.0)
+        fixed = np.where(at_lo, lo, 0.0) + np.where(at_hi, hi, 0.0)
         rhs = ws - np.einsum("nkm,nm->nk", Ws, fixed)
         scale = free / self.weights  # (n, m): D_F^-1 on the free set, 0 elsewhere
         Wd = Ws * scale[:, None, :]
@@ -252,15 +289,21 @@ class TensionDistributor:
         return t, lam, ok
 
     def _active_set(
-        self, Ws: FloatArray, ws: FloatArray, at_lo: BoolArray, at_hi: BoolArray
+        self,
+        Ws: FloatArray,
+        ws: FloatArray,
+        at_lo: BoolArray,
+        at_hi: BoolArray,
+        lo: FloatArray,
+        hi: FloatArray,
     ) -> tuple[FloatArray, BoolArray]:
         """Primal-dual active-set iteration from the given fixed bounds."""
-        lo, hi, d = self.t_min, self.t_max, self.weights
+        d = self.weights
         t = np.full(at_lo.shape, np.nan)
         conv = np.zeros(len(ws), dtype=bool)
         for _ in range(ACTIVE_SET_ITERATIONS):
             free = ~(at_lo | at_hi)
-            t, lam, ok = self._equality_solve(Ws, ws, free, at_lo, at_hi)
+            t, lam, ok = self._equality_solve(Ws, ws, free, at_lo, at_hi, lo, hi)
             # bound multipliers (halved) from the stationarity D t - W^T lam = mu_lo - mu_hi
             wl = np.einsum("nkm,nk->nm", Ws, lam)
             mu_lo = d * lo - wl  # >= 0 at an optimal lower bound
@@ -278,17 +321,15 @@ class TensionDistributor:
             keep = conv | ~ok
             at_lo = np.where(keep[:, None], at_lo, new_lo)
             at_hi = np.where(keep[:, None], at_hi, new_hi)
-        return t, conv & self._within(t)
+        return t, conv & self._within(t, lo, hi)
 
-    def _osqp_data(self, W: FloatArray, w: FloatArray) -> tuple[FloatArray, ...]:
-        m = self.num_cables
-        A = np.vstack([W, np.eye(m)])
-        return A, np.concatenate([w, self.t_min]), np.concatenate([w, self.t_max])
-
-    def _osqp(self, W: FloatArray, w: FloatArray) -> FloatArray | None:
+    def _osqp(
+        self, W: FloatArray, w: FloatArray, lo: FloatArray, hi: FloatArray
+    ) -> FloatArray | None:
         """One OSQP solve (persistent problem), polished exactly; None if it fails."""
         k, m = W.shape
-        A, lower, upper = self._osqp_data(W, w)
+        A = np.vstack([W, np.eye(m)])
+        lower, upper = np.concatenate([w, lo]), np.concatenate([w, hi])
         if self._solver is None or self._shape != (k, m):
             self._solver = osqp.OSQP()
             self._solver.setup(
@@ -319,9 +360,11 @@ class TensionDistributor:
         self._last_x, self._last_y = x, y
         # polish OSQP's active set exactly: a bound with a nonzero dual or (almost) met is fixed
         gap = 1e-6 * np.maximum(1.0, np.abs(x))
-        at_lo = ((x - self.t_min < gap) | (y[k:] < 0)) & np.isfinite(self.t_min)
-        at_hi = ((self.t_max - x < gap) | (y[k:] > 0)) & ~at_lo & np.isfinite(self.t_max)
-        t_as, conv = self._active_set(W[None], w[None], at_lo[None], at_hi[None])
+        at_lo = ((x - lo < gap) | (y[k:] < 0)) & np.isfinite(lo)
+        at_hi = ((hi - x < gap) | (y[k:] > 0)) & ~at_lo & np.isfinite(hi)
+        t_as, conv = self._active_set(
+            W[None], w[None], at_lo[None], at_hi[None], lo[None], hi[None]
+        )
         return t_as[0] if conv[0] else None
 
     @staticmethod
@@ -332,22 +375,33 @@ class TensionDistributor:
         indices = np.tile(np.arange(rows), cols)
         return sp.csc_matrix((A.T.ravel().copy(), indices, indptr), shape=A.shape)
 
-    def _reason(self, t: FloatArray, solvable: bool, redundant: bool) -> str:
+    def _reason(
+        self,
+        t: FloatArray,
+        solvable: bool,
+        redundant: bool,
+        lo: FloatArray,
+        hi: FloatArray,
+        status: str,
+    ) -> str:
         if not solvable:
             return (
                 "the wrench matrix W is rank deficient (a singular pose); no tensions balance "
                 "the wrench"
             )
-        below = self.t_min - t
-        above = t - self.t_max
+        below = lo - t
+        above = t - hi
         i = int(np.argmax(np.maximum(below, above)))
         if below[i] >= above[i]:
-            what = f"{t[i]:.6g} N, below its minimum {self.t_min[i]:.6g} N"
+            what = f"{t[i]:.6g} N, below its minimum {lo[i]:.6g} N"
         else:
-            what = f"{t[i]:.6g} N, above its maximum {self.t_max[i]:.6g} N"
+            what = f"{t[i]:.6g} N, above its maximum {hi[i]:.6g} N"
         where = (
             "no tensions within the bounds balance the wrench (outside the wrench-feasible "
             "workspace)"
         )
         lead = "minimum-norm tension" if redundant else "tension"
-        return f"cable {self.cable_names[i]!r}: {lead} {what}; {where}"
+        solver = ""
+        if status and "INFEASIBLE" not in status:
+            solver = f" (the QP solver ended with {status})"
+        return f"cable {self.cable_names[i]!r}: {lead} {what}; {where}{solver}"

@@ -74,11 +74,11 @@ class _OsqpOnly(TensionDistributor):
         original = self._active_set
         calls = {"n": 0}
 
-        def stage(Ws, ws, at_lo, at_hi):
+        def stage(Ws, ws, at_lo, at_hi, lo, hi):
             calls["n"] += 1
             if calls["n"] == 1:  # the batched stage 2
                 return np.zeros(at_lo.shape), np.zeros(len(ws), dtype=bool)
-            return original(Ws, ws, at_lo, at_hi)
+            return original(Ws, ws, at_lo, at_hi, lo, hi)
 
         self._active_set = stage
         try:
@@ -113,6 +113,15 @@ def test_redundant_infeasible_is_flagged():
     r = td.solve(np.array([[1.0, 1.0]]), np.array([10.0]))
     assert not r.feasible[0]
     assert "above its maximum 4 N" in r.reason[0]
+
+
+def test_per_call_bounds():
+    td = TensionDistributor(2, 0.0, 100.0)
+    W = np.array([[[1.0, 1.0]], [[1.0, 1.0]]])
+    r = td.solve(W, np.array([[10.0], [10.0]]), bounds=([[6.0, 0.0], [0.0, 7.0]], 100.0))
+    np.testing.assert_allclose(r.tensions, [[6.0, 4.0], [3.0, 7.0]], rtol=1e-14)
+    with pytest.raises(TensionBoundsError, match=r"cable 'c1' \(sample 1\): t_min = 200.0 N"):
+        td.solve(W, np.array([[10.0], [10.0]]), bounds=([[0.0, 0.0], [200.0, 0.0]], 100.0))
 
 
 def test_bad_input():

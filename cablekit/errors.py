@@ -26,6 +26,10 @@ __all__ = [
     "StiffnessError",
     "TrajectoryError",
     "ViewerError",
+    "HardwareError",
+    "CommandRangeError",
+    "FrameDecodeError",
+    "HardwareTimeout",
 ]
 
 
@@ -192,3 +196,37 @@ class ViewerError(CablekitError, ValueError):
         self.message = message
         self.path = None if path is None else Path(path)
         super().__init__(f"{_where(path, None)}{message}")
+
+
+class HardwareError(CablekitError):
+    """A failure talking to motors or sensors."""
+
+
+class CommandRangeError(HardwareError, ValueError):
+    """A motor command outside what the drive accepts (or NaN)."""
+
+    def __init__(self, name: str, value: object, valid: str) -> None:
+        self.name = name
+        self.value = value
+        self.valid = valid
+        super().__init__(f"{name} = {value!r} is out of range; valid: {valid}")
+
+
+class FrameDecodeError(HardwareError, ValueError):
+    """A corrupt frame from a drive or sensor (wrong length, field out of range)."""
+
+    def __init__(self, message: str, arbitration_id: int | None = None, data: bytes = b"") -> None:
+        self.arbitration_id = arbitration_id
+        self.data = bytes(data)
+        where = "" if arbitration_id is None else f"frame 0x{arbitration_id:03X}: "
+        super().__init__(f"{where}{message} (data {self.data.hex(' ') or 'empty'})")
+
+
+class HardwareTimeout(HardwareError, TimeoutError):
+    """A drive or sensor that did not answer in time."""
+
+    def __init__(self, what: str, missing: list[int] | list[str], timeout: float) -> None:
+        self.missing = list(missing)
+        self.timeout = timeout
+        names = ", ".join(str(m) for m in self.missing)
+        super().__init__(f"no answer from {what} {names} within {timeout * 1e3:g} ms")

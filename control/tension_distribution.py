@@ -402,6 +402,6 @@ class TensionDistributor:
         )
         lead = "minimum-norm tension" if redundant else "tension"
         solver = ""
-        if status and "INFEASIBLE" not in status:
+        if status and "infeasible" not in status.lower():
             solver = f" (the QP solver ended with {status})"
         return f"cable {self.cable_names[i]!r}: {lead} {what}; {where}{solver}"

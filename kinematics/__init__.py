@@ -10,9 +10,29 @@ from cablekit.kinematics.cable_space import (
     joint_to_cable,
     plan_arm_move,
 )
+from cablekit.kinematics.cables import (
+    CableModel,
+    CableState,
+    Catenary,
+    CatenaryProfile,
+    Straight,
+    catenary_shape,
+    elastic_catenary,
+    elastic_catenary_from_h,
+    inelastic_catenary,
+)
 from cablekit.kinematics.scurve import SCurvePlan, Trajectory, plan_s_curve, s_curve
 
 __all__ = [
+    "CableModel",
+    "CableState",
+    "Catenary",
+    "CatenaryProfile",
+    "Straight",
+    "catenary_shape",
+    "elastic_catenary",
+    "elastic_catenary_from_h",
+    "inelastic_catenary",
     "ARM8_ACTUATION",
     "Actuation",
     "ArmMove",

@@ -21,7 +21,9 @@ from cablekit.kinematics.cables import (
     elastic_catenary_from_h,
     inelastic_catenary,
 )
+from cablekit.kinematics.polynomial import PolynomialStream, polynomial_s_curve
 from cablekit.kinematics.scurve import SCurvePlan, Trajectory, plan_s_curve, s_curve
+from cablekit.kinematics.streaming import SCurveInput, SCurveOutput, SCurveStream, StreamStatus
 
 __all__ = [
     "CableModel",
@@ -38,11 +40,17 @@ __all__ = [
     "ArmMove",
     "CableSpaceTrajectory",
     "MotorCheck",
+    "PolynomialStream",
+    "SCurveInput",
+    "SCurveOutput",
     "SCurvePlan",
+    "SCurveStream",
+    "StreamStatus",
     "Trajectory",
     "check_motor_limits",
     "joint_to_cable",
     "plan_arm_move",
     "plan_s_curve",
+    "polynomial_s_curve",
     "s_curve",
 ]

@@ -282,6 +282,7 @@ def plan_arm_move(
     plan, (s, sd, sdd, sddd), velocity, ratio = best
     t = np.arange(plan.num_samples) * dt
     q = qa + s[:, None] * delta
+    q[s == 1.0] = qb  # exactly on target (qa + (qb - qa) may differ from qb by an ulp)
     joints = Trajectory(
         t, q, sd[:, None] * delta, sdd[:, None] * delta, sddd[:, None] * delta, plan.duration
     )

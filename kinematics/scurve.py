@@ -53,9 +53,11 @@ from cablekit.errors import TrajectoryError
 
 __all__ = [
     "MAX_SAMPLES",
+    "OptimalMove",
     "SCurvePlan",
     "Trajectory",
     "moving_average",
+    "optimal_move",
     "optimal_peak_velocity",
     "plan_s_curve",
     "s_curve",
@@ -143,10 +145,15 @@ class SCurvePlan(NamedTuple):
 
     @property
     def peak_jerk(self) -> float:
-        """Peak jerk magnitude of the unit shape over both halves [1/s^3]."""
-        m2a, m3a = self.acc_lengths
-        m2d, m3d = self.dec_lengths
-        return self.peak_velocity / (min(m2a * m3a, m2d * m3d) * self.dt**2)
+        """Peak jerk magnitude of the unit shape while accelerating [1/s^3]."""
+        m2, m3 = self.acc_lengths
+        return self.peak_velocity / (m2 * m3 * self.dt**2)
+
+    @property
+    def peak_jerk_dec(self) -> float:
+        """Peak jerk magnitude of the unit shape while decelerating [1/s^3]."""
+        m2, m3 = self.dec_lengths
+        return self.peak_velocity / (m2 * m3 * self.dt**2)
 
 
 def moving_average(x: ArrayLike, m: int) -> FloatArray:
@@ -285,7 +292,29 @@ def _per_axis(name: str, value: ArrayLike, m: int | None) -> FloatArray:
 # --- planning ---------------------------------------------------------------
 
 
-def plan_s_curve(
+class OptimalMove(NamedTuple):
+    """Continuous-time optimum of the normalised (unit-distance) move.
+
+    Attributes:
+        dt: Sample period [s] (checked).
+        limits: ``(v, a, j, a_dec, j_dec)`` of the shape, the tightest axis's
+            limit over its distance [1/s, 1/s^2, 1/s^3, 1/s^2, 1/s^3].
+        peak_velocity: Optimal cruise velocity of the shape [1/s]; 0 when
+            every distance is zero.
+        acc_times: Box lengths ``(T2, T3)`` of the acceleration [s].
+        dec_times: Box lengths ``(T2, T3)`` of the deceleration [s].
+        duration: ``1 / V + (T2a + T3a + T2d + T3d) / 2`` [s].
+    """
+
+    dt: float
+    limits: tuple[float, float, float, float, float]
+    peak_velocity: float
+    acc_times: tuple[float, float]
+    dec_times: tuple[float, float]
+    duration: float
+
+
+def optimal_move(
     distance: ArrayLike,
     v_max: ArrayLike,
     a_max: ArrayLike,
@@ -293,17 +322,11 @@ def plan_s_curve(
     dt: float = 1e-3,
     a_max_dec: ArrayLike | None = None,
     j_max_dec: ArrayLike | None = None,
-) -> SCurvePlan:
-    """Filter lengths of the time-optimal sampled S-curve (see :func:`s_curve`).
-
-    Returns:
-        The plan of the normalised shape that every axis follows, scaled by
-        its distance. A move whose distances are all zero has one sample.
+) -> OptimalMove:
+    """Check the arguments of :func:`s_curve` and solve the continuous-time optimum.
 
     Raises:
-        TrajectoryError: non-finite distance, a limit or ``dt`` that is not
-            a finite number > 0, a shape mismatch, or ``dt`` longer than the
-            time-optimal move.
+        TrajectoryError: see :func:`plan_s_curve`.
     """
     ctx = "s_curve"
     d = _distances(distance, ctx)
@@ -325,7 +348,7 @@ def plan_s_curve(
     size = np.abs(np.atleast_1d(d))
     moving = size > 0
     if not moving.any():
-        return SCurvePlan(dt, 0, (1, 1), (1, 1), 0.0, 1, 0.0)
+        return OptimalMove(dt, (0.0,) * 5, 0.0, (0.0, 0.0), (0.0, 0.0), 0.0)
     # Limits of the normalised shape s(t) in [0, 1]: the tightest axis rules.
     unit = {
         name: float(np.min(np.broadcast_to(lim, size.shape)[moving] / size[moving]))
@@ -354,6 +377,36 @@ def plan_s_curve(
             f"{MAX_SAMPLES} samples are planned",
             ctx,
         )
+    return OptimalMove(dt, (v, a1, j1, a2, j2), vp, (t2a, t3a), (t2d, t3d), optimal)
+
+
+def plan_s_curve(
+    distance: ArrayLike,
+    v_max: ArrayLike,
+    a_max: ArrayLike,
+    j_max: ArrayLike,
+    dt: float = 1e-3,
+    a_max_dec: ArrayLike | None = None,
+    j_max_dec: ArrayLike | None = None,
+) -> SCurvePlan:
+    """Filter lengths of the time-optimal sampled S-curve (see :func:`s_curve`).
+
+    Returns:
+        The plan of the normalised shape that every axis follows, scaled by
+        its distance. A move whose distances are all zero has one sample.
+
+    Raises:
+        TrajectoryError: non-finite distance, a limit or ``dt`` that is not
+            a finite number > 0, a shape mismatch, or ``dt`` longer than the
+            time-optimal move.
+    """
+    move = optimal_move(distance, v_max, a_max, j_max, dt, a_max_dec, j_max_dec)
+    dt = move.dt
+    if move.peak_velocity == 0.0:
+        return SCurvePlan(dt, 0, (1, 1), (1, 1), 0.0, 1, 0.0)
+    v, a1, j1, a2, j2 = move.limits
+    t2a, t3a = move.acc_times
+    t2d, t3d = move.dec_times
 
     def up(seconds: float) -> int:
         return max(1, math.ceil(seconds / dt * (1.0 - _ROUND_SLACK)))
@@ -378,7 +431,7 @@ def plan_s_curve(
     k = max(m2a + m3a, math.ceil(1.0 / (dt * v_lim) - 0.5 * skew))
     peak = 2.0 / (dt * (2 * k + skew))
     num = k + m2d + m3d + 1
-    return SCurvePlan(dt, k, (m2a, m3a), (m2d, m3d), peak, num, optimal)
+    return SCurvePlan(dt, k, (m2a, m3a), (m2d, m3d), peak, num, move.duration)
 
 
 def unit_profile(plan: SCurvePlan) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:

@@ -1,0 +1,191 @@
+"""Streaming form of the convolution S-curve, for control loops (ruckig-style).
+
+An :class:`SCurveInput` describes the move; :class:`SCurveStream` plans it
+once (constant work) and each :meth:`SCurveStream.update` produces the next
+sample as an :class:`SCurveOutput` carrying a :class:`StreamStatus`. One
+update is O(1): the two moving-average filters of each half run as seed eq.
+(17) on integer running sums (a few additions, one division per output),
+with no buffer, because the filters' input is a known step. The samples are
+bit-for-bit those of :func:`cablekit.kinematics.s_curve`::
+
+    stream = SCurveStream(SCurveInput(distance=0.01, v_max=4e-3, a_max=1e-2, j_max=0.1))
+    while True:
+        out = stream.update()
+        send(out.position)
+        if out.status is StreamStatus.FINISHED:
+            break
+"""
+
+from __future__ import annotations
+
+import enum
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from cablekit.kinematics.scurve import SCurvePlan, plan_s_curve
+
+__all__ = ["SCurveInput", "SCurveOutput", "SCurveStream", "StreamStatus"]
+
+
+class StreamStatus(enum.Enum):
+    """State of a streamed move after an update."""
+
+    #: The move continues; call :meth:`SCurveStream.update` again.
+    WORKING = "working"
+    #: This sample is the final one (at rest on the target); later updates repeat it.
+    FINISHED = "finished"
+
+
+class SCurveInput(NamedTuple):
+    """A rest-to-rest move to stream (the arguments of :func:`s_curve` plus a start).
+
+    Attributes:
+        distance: Signed distance [u], a number or one per axis.
+        v_max: Velocity limit [u/s].
+        a_max: Acceleration limit [u/s^2].
+        j_max: Jerk limit [u/s^3].
+        dt: Sample period [s].
+        a_max_dec: Deceleration limit [u/s^2]; ``None`` -> ``a_max``.
+        j_max_dec: Jerk limit while decelerating [u/s^3]; ``None`` -> ``j_max``.
+        start: Position at the start [u] (number or one per axis).
+    """
+
+    distance: ArrayLike
+    v_max: ArrayLike
+    a_max: ArrayLike
+    j_max: ArrayLike
+    dt: float = 1e-3
+    a_max_dec: ArrayLike | None = None
+    j_max_dec: ArrayLike | None = None
+    start: ArrayLike = 0.0
+
+
+class SCurveOutput(NamedTuple):
+    """One streamed sample (numbers for one axis, ``(m,)`` arrays for ``m`` axes).
+
+    Attributes:
+        status: :attr:`StreamStatus.FINISHED` on the final sample.
+        sample: Sample index ``k`` [-].
+        time: ``k dt`` [s].
+        position: ``start`` + displacement [u].
+        velocity: [u/s].
+        acceleration: [u/s^2].
+        jerk: [u/s^3].
+    """
+
+    status: StreamStatus
+    sample: int
+    time: float
+    position: float | np.ndarray
+    velocity: float | np.ndarray
+    acceleration: float | np.ndarray
+    jerk: float | np.ndarray
+
+
+class _Cascade:
+    """Boxes of lengths m2 then m3 applied to a unit step, one sample per call.
+
+    Integer running sums (seed eq. 17 without its divisions):
+    ``c1(i) = c1(i-1) + d1(i)`` with ``d1(i) = u(i) - u(i-m2)``, its copy
+    delayed by ``m3``, and ``c2(i) = c2(i-1) + c1(i) - c1(i-m3)``.
+    """
+
+    __slots__ = ("c1", "c1_lag", "c2", "i", "m2", "m3")
+
+    def __init__(self, m2: int, m3: int, delay: int) -> None:
+        self.m2 = m2
+        self.m3 = m3
+        self.i = -delay  # local index of the next sample
+        self.c1 = 0
+        self.c1_lag = 0
+        self.c2 = 0
+
+    def step(self) -> tuple[int, int, int]:
+        """``(c2, c2 - c2_prev, second difference)`` at the next sample."""
+        i = self.i
+        self.i = i + 1
+        if i < 0:
+            return 0, 0, 0
+        d1 = 1 if i < self.m2 else 0
+        lag = i - self.m3
+        d1_lag = 1 if 0 <= lag < self.m2 else 0
+        self.c1 += d1
+        self.c1_lag += d1_lag
+        d2 = self.c1 - self.c1_lag
+        self.c2 += d2
+        return self.c2, d2, d1 - d1_lag
+
+
+class SCurveStream:
+    """Sample-by-sample generator of the convolution S-curve.
+
+    Args:
+        inp: The move. Planning happens here; bad input raises
+            :class:`~cablekit.TrajectoryError`.
+    """
+
+    def __init__(self, inp: SCurveInput) -> None:
+        self.input = inp
+        self.plan: SCurvePlan = plan_s_curve(
+            inp.distance, inp.v_max, inp.a_max, inp.j_max, inp.dt, inp.a_max_dec, inp.j_max_dec
+        )
+        d = np.asarray(inp.distance, dtype=float)
+        start = np.asarray(inp.start, dtype=float)
+        if d.ndim == 0 and start.ndim == 0:
+            self._distance: float | np.ndarray = float(d)
+            self._start: float | np.ndarray = float(start)
+        else:
+            self._distance = np.array(d, dtype=float)
+            self._start = np.broadcast_to(start, d.shape).astype(float)
+        p = self.plan
+        self._pa = p.acc_lengths[0] * p.acc_lengths[1]
+        self._pd = p.dec_lengths[0] * p.dec_lengths[1]
+        self._cv = p.peak_velocity
+        self._ca = p.peak_velocity / p.dt
+        self._cj = p.peak_velocity / p.dt / p.dt
+        self._half_dt = 0.5 * p.dt
+        self._last = p.num_samples - 1
+        self.reset()
+
+    def reset(self) -> None:
+        """Restart the move from its first sample."""
+        p = self.plan
+        self._k = 0
+        self._rise = _Cascade(*p.acc_lengths, delay=1)
+        self._fall = _Cascade(*p.dec_lengths, delay=1 + p.decel_start)
+        self._s = 0.0
+        self._v = 0.0
+
+    @property
+    def finished(self) -> bool:
+        """The final sample has been produced."""
+        return self._k > self._last
+
+    def update(self) -> SCurveOutput:
+        """Advance one sample and return it; once finished, the final state at rest."""
+        k = self._k
+        if k > self._last:
+            return self._final
+        self._k = k + 1
+        ra, rd, rdd = self._rise.step()
+        fa, fd, fdd = self._fall.step()
+        if k == 0:
+            s = v = a = j = 0.0
+        else:
+            pa, pd = self._pa, self._pd
+            v = self._cv * (ra / pa - fa / pd)
+            a = self._ca * (rd / pa - fd / pd)
+            j = self._cj * (rdd / pa - fdd / pd)
+            s = 1.0 if k >= self._last - 1 else self._s + (v + self._v) * self._half_dt
+        self._s, self._v = s, v
+        d = self._distance
+        t = k * self.plan.dt
+        if k < self._last:
+            return SCurveOutput(
+                StreamStatus.WORKING, k, t, self._start + d * s, d * v, d * a, d * j
+            )
+        out = SCurveOutput(StreamStatus.FINISHED, k, t, self._start + d * s, d * v, d * a, d * j)
+        self._final = out._replace(jerk=d * 0.0)
+        return out

@@ -26,6 +26,7 @@ class Study(NamedTuple):
 #: Studies by CLI name, in the order ``reproduce all`` runs them.
 STUDIES: dict[str, Study] = {
     "robots": Study("cablekit.reproduce.robots", "summaries of the bundled robots"),
+    "cdpr": Study("cablekit.reproduce.cdpr", "seed 000: cdpr6 straight vs catenary ID (+ cogiro8)"),
 }
 
 

@@ -216,3 +216,18 @@ def test_bad_input(cdpr):
         inverse_dynamics(cdpr, bad, z, z, "catenary")
     with pytest.raises(ConfigurationError, match="same number of samples"):
         inverse_dynamics(cdpr, np.stack([q, q]), z, z)
+
+
+def test_reproduction_csv_columns(tmp_path):
+    from cablekit.reproduce import run_study
+
+    summary = run_study("cdpr", tmp_path, plots=False)
+    header = (tmp_path / "cdpr_circle.csv").read_text().splitlines()[0].split(",")
+    expected = ["t", "x", "y", "z", "roll", "pitch", "yaw"]
+    for prefix in ("T", "L", "Tc", "TcA", "H", "Lc"):
+        expected += [f"{prefix}{i}" for i in range(1, 7)]
+    assert header == expected
+    data = np.loadtxt(tmp_path / "cdpr_circle.csv", delimiter=",", skiprows=1)
+    assert data.shape == (629, len(expected))
+    np.testing.assert_allclose(data[:, 4], -np.pi)
+    assert "paper:" in summary and "cablekit:" in summary and "cogiro8" in summary

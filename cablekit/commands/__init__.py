@@ -8,4 +8,5 @@ parser's default. :data:`COMMANDS` lists the modules in ``--help`` order.
 COMMANDS = (
     "cablekit.commands.info",
     "cablekit.commands.reproduce",
+    "cablekit.commands.plan",
 )

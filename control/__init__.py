@@ -5,6 +5,9 @@ from cablekit.control.inverse_dynamics import (
     InverseDynamicsResult,
     inverse_dynamics,
 )
+from cablekit.control.statics import weight_test
+from cablekit.control.stiffness import Stiffness, balancing_tensions, stiffness
+from cablekit.control.stiffness_planning import maximize_stiffness, stiffness_map
 from cablekit.control.tension_distribution import TensionDistributor, TensionResult
 
 __all__ = [
@@ -13,4 +16,10 @@ __all__ = [
     "TensionDistributor",
     "TensionResult",
     "inverse_dynamics",
+    "Stiffness",
+    "balancing_tensions",
+    "maximize_stiffness",
+    "stiffness",
+    "stiffness_map",
+    "weight_test",
 ]

@@ -21,6 +21,12 @@ from cablekit.kinematics.cables import (
     elastic_catenary_from_h,
     inelastic_catenary,
 )
+from cablekit.kinematics.ik import (
+    IKResult,
+    Priority,
+    solve_ik,
+    solve_ik_gradient_projection,
+)
 from cablekit.kinematics.polynomial import PolynomialStream, polynomial_s_curve
 from cablekit.kinematics.scurve import SCurvePlan, Trajectory, plan_s_curve, s_curve
 from cablekit.kinematics.streaming import SCurveInput, SCurveOutput, SCurveStream, StreamStatus
@@ -53,4 +59,8 @@ __all__ = [
     "plan_s_curve",
     "polynomial_s_curve",
     "s_curve",
+    "IKResult",
+    "Priority",
+    "solve_ik",
+    "solve_ik_gradient_projection",
 ]

@@ -1,0 +1,225 @@
+"""Static equilibrium of the arm on elastic cables, and the seed's hanging-weight test.
+
+With the motors held, cable i is a linear spring of stiffness
+``k_i = EA / (l_drive + l_i(q_ref))`` whose unstretched length ``L0_i`` makes
+it carry ``t_ref_i`` at the reference configuration:
+``t_i(q) = k_i (l_drive + l_i(q) - L0_i)``. Under gravity and a tool wrench F
+the arm settles where the residual of :func:`cablekit.control.stiffness.static_residual`,
+``r(q) = J_l^T t(q) + g(q) - J_p^T F``, vanishes. :func:`solve_equilibrium`
+finds that q by Newton's method with the exact Jacobian ``dr/dq`` (the joint
+stiffness of :func:`~cablekit.control.stiffness.stiffness` with the same k_i).
+
+:func:`weight_test` is the seed's experiment (section 8 (2)): hang a mass on
+the tool, measure the tool's displacement, and compare k = m g / |dz| with
+the analytic ``k_z = 1 / C[2, 2]``.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from cablekit.control.stiffness import (
+    SEED_TENSION,
+    balancing_tensions,
+    cable_axial_stiffness,
+    joint_stiffness,
+    static_residual,
+    stiffness,
+)
+from cablekit.errors import StiffnessError
+from cablekit.kinematics.ik import check_joint_limits
+from cablekit.robots import CableRobot
+
+__all__ = [
+    "CableSprings",
+    "Equilibrium",
+    "WeightTest",
+    "cable_springs",
+    "solve_equilibrium",
+    "weight_test",
+]
+
+FloatArray = NDArray[np.float64]
+
+#: Newton stops when ||r|| is below this [N m].
+RESIDUAL_TOLERANCE = 1e-12
+
+
+class CableSprings(NamedTuple):
+    """The cables as springs with the motors held.
+
+    Attributes:
+        stiffness: k_i ``(m,)`` [N/m].
+        rest_length: Unstretched length L0_i of winch run plus path ``(m,)`` [m].
+        l_drive: Winch run ``(m,)`` [m].
+    """
+
+    stiffness: FloatArray
+    rest_length: FloatArray
+    l_drive: FloatArray
+
+    def tensions(self, robot: CableRobot, q: ArrayLike) -> FloatArray:
+        """Spring tensions at ``q`` [N] (negative where a cable would be slack)."""
+        return self.stiffness * (self.l_drive + robot.cable_lengths(q) - self.rest_length)
+
+
+class Equilibrium(NamedTuple):
+    """A static equilibrium of the arm.
+
+    Attributes:
+        q: Configuration ``(nq,)`` [rad].
+        tensions: Cable tensions at ``q`` ``(m,)`` [N].
+        tool_position: Tool origin ``(3,)`` [m].
+        residual: ||r(q)|| [N m].
+        iterations: Newton iterations.
+        converged: True when ||r|| <= tolerance and no cable is slack.
+        reason: ``""`` or why not.
+    """
+
+    q: FloatArray
+    tensions: FloatArray
+    tool_position: FloatArray
+    residual: float
+    iterations: int
+    converged: bool
+    reason: str
+
+
+class WeightTest(NamedTuple):
+    """The hanging-weight test at one configuration.
+
+    Attributes:
+        mass: Hanging mass [kg].
+        q_ref: Unloaded configuration ``(nq,)`` [rad].
+        q_loaded: Loaded equilibrium ``(nq,)`` [rad].
+        displacement: Tool displacement ``(3,)`` [m].
+        sag: Downward tool displacement -dz [m].
+        k_measured: m g / sag [N/m].
+        k_z: Analytic 1 / C[2, 2] at ``q_ref`` with the reference tensions [N/m].
+        tensions: Reference (gravity-balancing) tensions ``(m,)`` [N].
+        converged: Whether the loaded equilibrium converged.
+    """
+
+    mass: float
+    q_ref: FloatArray
+    q_loaded: FloatArray
+    displacement: FloatArray
+    sag: float
+    k_measured: float
+    k_z: float
+    tensions: FloatArray
+    converged: bool
+
+
+def cable_springs(robot: CableRobot, q_ref: ArrayLike, tensions: ArrayLike) -> CableSprings:
+    """Springs that carry ``tensions`` [N] at ``q_ref`` with k_i = EA/(l_drive + l_i(q_ref))."""
+    q = check_joint_limits(robot, q_ref, "q_ref")[0]
+    t = np.asarray(tensions, dtype=float)
+    if t.shape != (robot.num_cables,) or not np.isfinite(t).all() or (t < 0).any():
+        raise StiffnessError(
+            f"tensions must be {robot.num_cables} finite values >= 0 [N], got {t.tolist()}"
+        )
+    k = cable_axial_stiffness(robot, q)
+    l_drive = np.array([c.l_drive for c in robot.cables])
+    rest = l_drive + robot.cable_lengths(q) - t / k
+    return CableSprings(k, rest, l_drive)
+
+
+def solve_equilibrium(
+    robot: CableRobot,
+    springs: CableSprings,
+    q0: ArrayLike,
+    wrench: ArrayLike | None = None,
+    max_iterations: int = 50,
+) -> Equilibrium:
+    """Newton's method on r(q) = J_l^T t(q) + g(q) - J_p^T F = 0 from ``q0``.
+
+    Args:
+        robot: The arm.
+        springs: The held cables (:func:`cable_springs`).
+        q0: Start configuration ``(nq,)`` [rad].
+        wrench: Tool wrench ``(6,)`` [N, N m] (a hanging mass m: (0, 0, -m g, 0, 0, 0)).
+        max_iterations: Newton iteration budget.
+
+    Returns:
+        An :class:`Equilibrium`; ``converged`` is False (with a reason) when the
+        residual does not vanish or a cable goes slack.
+    """
+    q = check_joint_limits(robot, q0, "q0")[0].copy()
+    f = np.zeros(6) if wrench is None else np.asarray(wrench, dtype=float)
+    reason = f"no convergence in {max_iterations} Newton iterations"
+    converged = False
+    it = 0
+    t = springs.tensions(robot, q)
+    res = static_residual(robot, q, np.maximum(t, 0.0), f)
+    for it in range(1, max_iterations + 1):
+        if (t < 0).any():
+            i = int(np.argmin(t))
+            reason = f"cable {robot.cable_names[i]!r} went slack ({t[i]:.3g} N)"
+            break
+        k_theta, _ = joint_stiffness(robot, q, t, f, springs.stiffness)
+        q = q - np.linalg.solve(k_theta, res)
+        t = springs.tensions(robot, q)
+        res = static_residual(robot, q, np.maximum(t, 0.0), f)
+        if float(np.linalg.norm(res)) <= RESIDUAL_TOLERANCE and (t >= 0).all():
+            converged, reason = True, ""
+            break
+    return Equilibrium(
+        q=q,
+        tensions=t,
+        tool_position=robot.frame_position(q, "tool"),
+        residual=float(np.linalg.norm(res)),
+        iterations=it,
+        converged=converged,
+        reason=reason,
+    )
+
+
+def weight_test(
+    robot: CableRobot,
+    q_ref: ArrayLike,
+    mass: float,
+    t_min: float = SEED_TENSION,
+    tensions: ArrayLike | None = None,
+) -> WeightTest:
+    """Hang ``mass`` [kg] on the tool at ``q_ref`` and measure the tool's sag.
+
+    The reference tensions balance gravity at ``q_ref`` (min-norm, every cable
+    >= ``t_min`` [N]) unless ``tensions`` are given; the motors then hold the
+    cables and the arm settles under the load.
+
+    Raises:
+        StiffnessError: ``mass`` negative or not finite, or no balancing tensions.
+    """
+    if not np.isfinite(mass) or mass < 0:
+        raise StiffnessError(f"mass must be finite and >= 0 [kg], got {mass!r}")
+    q = check_joint_limits(robot, q_ref, "q_ref")[0]
+    if tensions is None:
+        bal = balancing_tensions(robot, q, t_min=t_min)
+        if not bal.feasible[0]:
+            raise StiffnessError(f"no tensions >= {t_min} N balance gravity: {bal.reason[0]}")
+        t_ref = bal.tensions[0]
+    else:
+        t_ref = np.asarray(tensions, dtype=float)
+    springs = cable_springs(robot, q, t_ref)
+    load = np.array([0.0, 0.0, -mass * robot.gravity, 0.0, 0.0, 0.0])
+    eq = solve_equilibrium(robot, springs, q, load)
+    p0 = robot.frame_position(q, "tool")
+    disp = eq.tool_position - p0
+    sag = float(-disp[2])
+    k = stiffness(robot, q, t_ref, cable_stiffness=springs.stiffness)
+    assert not isinstance(k, list)
+    return WeightTest(
+        mass=float(mass),
+        q_ref=q,
+        q_loaded=eq.q,
+        displacement=disp,
+        sag=sag,
+        k_measured=mass * robot.gravity / sag if sag > 0 else np.inf,
+        k_z=k.k_z,
+        tensions=t_ref,
+        converged=eq.converged,
+    )

@@ -1,0 +1,535 @@
+"""Inverse kinematics of the arm: QP IK on placo, and the seed's gradient-projection baseline.
+
+:func:`solve_ik` drives the ``tool`` frame to a target pose with placo's
+``KinematicsSolver`` (the floating base placo adds is masked, the joint
+limits are on) and, in the null space of that primary task, pulls the
+``elbow`` frame toward a point and/or the joints toward a posture. It runs in
+two phases:
+
+1. *reach*: the tool task is soft (weighted least squares, damped by a small
+   regularization), which is well posed at the straight arm, where the tool
+   Jacobian loses rank (no motion along the arm's axis, no roll) and a hard
+   task fails ("QR decomposition failed");
+2. *refine*: once the tool is within ``switch_tolerance`` of the target and
+   its Jacobian has full rank, the tool task becomes hard (an equality of the
+   QP; ``Priority.SCALED`` makes it scaled) and the secondary tasks move the
+   arm in its null space until the step vanishes.
+
+:func:`solve_ik_gradient_projection` is the seed's eq. (54),
+``dq = J^+ e + k_p (I - J^+ J) grad H``, with the distance objective
+H = |elbow - C| (descended) and the joint limits enforced by clamping.
+Both return an :class:`IKResult`.
+"""
+
+from __future__ import annotations
+
+import time
+from enum import Enum
+from typing import NamedTuple
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike, NDArray
+
+from cablekit.errors import ConfigurationError, IKError
+from cablekit.robots import CableRobot
+
+__all__ = [
+    "IKResult",
+    "Priority",
+    "check_joint_limits",
+    "pose_error",
+    "target_pose",
+    "solve_ik",
+    "solve_ik_gradient_projection",
+]
+
+FloatArray = NDArray[np.float64]
+
+#: A joint within this distance of a limit counts as active [rad].
+ACTIVE_LIMIT_TOLERANCE = 1e-6
+#: Configurations beyond a limit by more than this are rejected [rad].
+LIMIT_TOLERANCE = 1e-9
+#: Smallest singular value ratio of the tool Jacobian for a hard task [-].
+RANK_TOLERANCE = 1e-6
+#: Regularization weight of the reach phase [cost] / [rad^2].
+REACH_DAMPING = 1e-4
+#: Elbow weight of the reach phase, relative to ``elbow_weight`` [-].
+REACH_ELBOW_FACTOR = 1e-2
+#: Largest regularization weight of the refine phase [cost] / [rad^2].
+MAX_DAMPING = 10.0
+
+
+class Priority(str, Enum):
+    """Priority of placo's tool task in the refine phase (placo's strings, typed)."""
+
+    SOFT = "soft"
+    HARD = "hard"
+    SCALED = "scaled"
+
+
+class IKResult(NamedTuple):
+    """Result of an inverse-kinematics solve.
+
+    Attributes:
+        q: Final configuration ``(nq,)`` [rad].
+        iterations: Solver iterations used.
+        position_error: Final tool position error |p - p*| [m].
+        orientation_error: Final tool orientation error |log(R*^T R)| [rad].
+        converged: True when both errors are within the tolerances and the
+            secondary objective is stationary (the step fell below the step
+            tolerance).
+        active_limits: Names of the joints at a limit at ``q``.
+        elbow_distance: |elbow - elbow target| at ``q`` [m], or None.
+        reason: ``""`` when converged, else why not.
+        seconds: Wall time of the solve [s].
+    """
+
+    q: FloatArray
+    iterations: int
+    position_error: float
+    orientation_error: float
+    converged: bool
+    active_limits: tuple[str, ...]
+    elbow_distance: float | None
+    reason: str
+    seconds: float
+
+
+def check_joint_limits(robot: CableRobot, q: ArrayLike, what: str = "q") -> FloatArray:
+    """Return ``q`` as ``(n, nq)`` after checking it is within the model's joint limits.
+
+    Raises:
+        ConfigurationError: Wrong shape, NaN, or a joint outside its limits (the
+            message names the joint, its value and the valid range).
+    """
+    qs, batched = robot.check_configuration(q)
+    lo = robot.model.lowerPositionLimit
+    hi = robot.model.upperPositionLimit
+    bad = (qs < lo - LIMIT_TOLERANCE) | (qs > hi + LIMIT_TOLERANCE)
+    if bad.any():
+        k, j = (int(v) for v in np.argwhere(bad)[0])
+        at = f" (sample {k})" if batched else ""
+        raise ConfigurationError(
+            f"{robot.name}: {what}{at} joint {robot.joint_names[j]!r} = {qs[k, j]:.6g} rad "
+            f"is outside its limits; valid: [{lo[j]:.6g}, {hi[j]:.6g}] rad"
+        )
+    return qs
+
+
+def target_pose(robot: CableRobot, target: object, frame: str = "tool") -> pin.SE3:
+    """A tool target as SE3: an SE3, a (4, 4) transform, or a (3,) position (rest orientation)."""
+    if isinstance(target, pin.SE3):
+        m = np.asarray(target.homogeneous, dtype=float)
+    else:
+        try:
+            m = np.asarray(target, dtype=float)
+        except (TypeError, ValueError):
+            raise IKError(
+                f"target must be a pinocchio.SE3, a (4, 4) transform or a (3,) position [m], "
+                f"got {type(target).__name__}"
+            ) from None
+        if m.shape == (3,):
+            rest = robot.frame_placement(robot.neutral(), frame)
+            pos = m
+            m = np.eye(4)
+            m[:3, :3] = rest.rotation
+            m[:3, 3] = pos
+        elif m.shape != (4, 4):
+            raise IKError(
+                f"target has shape {m.shape}; valid: a pinocchio.SE3, a (4, 4) transform or "
+                "a (3,) position [m]"
+            )
+    if not np.isfinite(m).all():
+        raise IKError(
+            f"target has a non-finite entry: {m[:3].tolist()}; every entry must be finite"
+        )
+    rot = m[:3, :3]
+    if np.abs(rot.T @ rot - np.eye(3)).max() > 1e-6 or np.linalg.det(rot) < 0:
+        raise IKError("target rotation is not a rotation matrix (R^T R = I, det R = 1)")
+    return pin.SE3(pin.exp3(pin.log3(rot)), m[:3, 3].copy())
+
+
+def _point(value: ArrayLike | None, what: str) -> FloatArray | None:
+    if value is None:
+        return None
+    p = np.asarray(value, dtype=float)
+    if p.shape != (3,) or not np.isfinite(p).all():
+        raise IKError(f"{what} must be 3 finite numbers [m], got {np.asarray(value).tolist()}")
+    return p
+
+
+def pose_error(robot: CableRobot, q: FloatArray, target: pin.SE3, frame: str) -> FloatArray:
+    """Tool error ``[p* - p, log3(R* R^T)]`` in world-aligned axes ``(6,)`` [m, rad]."""
+    pin.framesForwardKinematics(robot.model, robot.data, q)
+    cur = robot.data.oMf[robot.frame_id(frame)]
+    return np.concatenate(
+        [target.translation - cur.translation, pin.log3(target.rotation @ cur.rotation.T)]
+    )
+
+
+def _active(robot: CableRobot, q: FloatArray) -> tuple[str, ...]:
+    lo, hi = robot.model.lowerPositionLimit, robot.model.upperPositionLimit
+    on = (q <= lo + ACTIVE_LIMIT_TOLERANCE) | (q >= hi - ACTIVE_LIMIT_TOLERANCE)
+    return tuple(n for n, a in zip(robot.joint_names, on) if a)
+
+
+def _result(
+    robot: CableRobot,
+    q: FloatArray,
+    target: pin.SE3,
+    frame: str,
+    elbow: FloatArray | None,
+    elbow_frame: str,
+    iterations: int,
+    converged: bool,
+    reason: str,
+    start: float,
+) -> IKResult:
+    err = pose_error(robot, q, target, frame)
+    dist = None
+    if elbow is not None:
+        dist = float(np.linalg.norm(robot.frame_position(q, elbow_frame) - elbow))
+    return IKResult(
+        q=q,
+        iterations=iterations,
+        position_error=float(np.linalg.norm(err[:3])),
+        orientation_error=float(np.linalg.norm(err[3:])),
+        converged=converged,
+        active_limits=_active(robot, q),
+        elbow_distance=dist,
+        reason=reason,
+        seconds=time.perf_counter() - start,
+    )
+
+
+class _PlacoIK:
+    """placo wrapper, solver and tasks for one robot (built once, reused)."""
+
+    def __init__(self, robot: CableRobot, frame: str, elbow_frame: str) -> None:
+        import placo
+
+        if robot.urdf_path is None:
+            raise IKError(f"{robot.name}: placo needs the robot's URDF file; urdf_path is None")
+        self.wrapper = placo.RobotWrapper(str(robot.urdf_path), placo.Flags.ignore_collisions)
+        self.solver = placo.KinematicsSolver(self.wrapper)
+        self.solver.mask_fbase(True)
+        self.solver.enable_joint_limits(True)
+        for name, lo, hi in zip(
+            robot.joint_names, robot.model.lowerPositionLimit, robot.model.upperPositionLimit
+        ):
+            self.wrapper.set_joint_limits(name, float(lo), float(hi))
+        self.tool = self.solver.add_frame_task(frame, np.eye(4))
+        self.elbow = self.solver.add_position_task(elbow_frame, np.zeros(3))
+        self.posture = self.solver.add_joints_task()
+        self.regularization = self.solver.add_regularization_task(1.0)
+        self.names = robot.joint_names
+
+    def set_q(self, q: FloatArray) -> None:
+        for name, value in zip(self.names, q):
+            self.wrapper.set_joint(name, float(value))
+        self.wrapper.update_kinematics()
+
+    def get_q(self) -> FloatArray:
+        return np.array([self.wrapper.get_joint(n) for n in self.names])
+
+
+_PLACO: dict[tuple[int, str, str], tuple[CableRobot, _PlacoIK]] = {}
+
+
+def _placo(robot: CableRobot, frame: str, elbow_frame: str) -> _PlacoIK:
+    key = (id(robot), frame, elbow_frame)
+    entry = _PLACO.get(key)
+    if entry is None or entry[0] is not robot:
+        entry = (robot, _PlacoIK(robot, frame, elbow_frame))
+        _PLACO[key] = entry
+    return entry[1]
+
+
+def _start(robot: CableRobot, q0: ArrayLike | None) -> FloatArray:
+    q = robot.neutral() if q0 is None else q0
+    return check_joint_limits(robot, q, "q0")[0].copy()
+
+
+def _secondary_cost(
+    robot: CableRobot,
+    q: FloatArray,
+    elbow: FloatArray | None,
+    elbow_weight: float,
+    posture: FloatArray | None,
+    posture_weight: float,
+    elbow_frame: str,
+) -> float:
+    cost = 0.0
+    if elbow is not None:
+        pin.framesForwardKinematics(robot.model, robot.data, q)
+        d = robot.data.oMf[robot.frame_id(elbow_frame)].translation - elbow
+        cost += elbow_weight * float(d @ d)
+    if posture is not None:
+        cost += posture_weight * float((q - posture) @ (q - posture))
+    return cost
+
+
+def _full_rank(jac: FloatArray) -> bool:
+    s = np.linalg.svd(jac, compute_uv=False)
+    return bool(s[-1] > RANK_TOLERANCE * s[0])
+
+
+def solve_ik(
+    robot: CableRobot,
+    target: pin.SE3 | ArrayLike,
+    *,
+    elbow: ArrayLike | None = None,
+    posture: ArrayLike | None = None,
+    q0: ArrayLike | None = None,
+    priority: Priority = Priority.HARD,
+    elbow_weight: float = 1.0,  # [cost] / [m^2]
+    posture_weight: float = 1e-3,  # [cost] / [rad^2]
+    damping: float = 1e-3,  # [cost] / [rad^2]
+    position_tolerance: float = 1e-9,  # [m]
+    orientation_tolerance: float = 1e-9,  # [rad]
+    step_tolerance: float = 1e-10,  # [rad]
+    switch_tolerance: float = 1e-3,  # [m] and [rad]
+    max_iterations: int = 500,
+    frame: str = "tool",
+    elbow_frame: str = "elbow",
+) -> IKResult:
+    """Solve the arm's IK with placo: tool pose first, elbow/posture in its null space.
+
+    Args:
+        robot: The arm (a :class:`CableRobot` with a URDF file).
+        target: Tool pose: a ``pinocchio.SE3``, a ``(4, 4)`` transform, or a
+            ``(3,)`` position [m] with the tool's rest orientation.
+        elbow: Point the elbow frame is pulled toward ``(3,)`` [m], or None.
+        posture: Joint posture ``(nq,)`` [rad] the joints are pulled toward, or None.
+        q0: Start configuration (default the rest configuration q = 0).
+        priority: Priority of the tool task in the refine phase.
+        elbow_weight: Weight of the elbow task.
+        posture_weight: Weight of the posture task.
+        damping: Smallest weight of placo's regularization of the step in the
+            refine phase; it grows tenfold (Levenberg-Marquardt style) after
+            any step that raises the secondary cost, and shrinks back after
+            steps that lower it (the reach phase uses ``REACH_DAMPING``).
+        position_tolerance: Tool position tolerance [m].
+        orientation_tolerance: Tool orientation tolerance [rad].
+        step_tolerance: Largest joint step [rad] at which the secondary
+            objective counts as stationary.
+        switch_tolerance: Tool error [m, rad] below which the refine phase starts.
+        max_iterations: Iteration budget (both phases).
+        frame: The tool frame.
+        elbow_frame: The frame pulled toward ``elbow``.
+
+    Returns:
+        An :class:`IKResult`; an unreachable target gives ``converged=False``
+        and a reason, not an exception.
+
+    Raises:
+        IKError: A target/elbow with NaN or of the wrong shape.
+        ConfigurationError: ``q0`` or ``posture`` outside the joint limits.
+    """
+    start = time.perf_counter()
+    goal = target_pose(robot, target, frame)
+    elbow_p = _point(elbow, "elbow")
+    post = None if posture is None else check_joint_limits(robot, posture, "posture")[0]
+    q = _start(robot, q0)
+    prio = Priority(priority)
+    ik = _placo(robot, frame, elbow_frame)
+    ik.set_q(q)
+    ik.tool.T_world_frame = goal.homogeneous
+    ik.tool.configure(frame, "soft", 1.0, 1.0)
+    ik.elbow.target_world = np.zeros(3) if elbow_p is None else elbow_p
+    reach_weight = 0.0 if elbow_p is None else REACH_ELBOW_FACTOR * float(elbow_weight)
+    ik.elbow.configure(elbow_frame, "soft", reach_weight)
+    ik.posture.set_joints(
+        {n: float(v) for n, v in zip(robot.joint_names, q if post is None else post)}
+    )
+    ik.posture.configure("posture", "soft", 0.0)
+    ik.regularization.configure("regularization", "soft", REACH_DAMPING)
+    secondary = elbow_p is not None or post is not None
+    lam = float(damping)
+    cost = np.inf
+    refine = False
+    stalls = 0
+    reason = f"no convergence in {max_iterations} iterations"
+    converged = False
+    it = 0
+    for it in range(1, max_iterations + 1):
+        err = pose_error(robot, q, goal, frame)
+        pe, oe = float(np.linalg.norm(err[:3])), float(np.linalg.norm(err[3:]))
+        if not refine and pe < switch_tolerance and oe < switch_tolerance:
+            refine = True
+            stalls = 0
+            if elbow_p is not None:
+                ik.elbow.configure(elbow_frame, "soft", float(elbow_weight))
+            if post is not None:
+                ik.posture.configure("posture", "soft", float(posture_weight))
+        if refine:
+            ik.regularization.configure("regularization", "soft", lam)
+        hard = refine and prio is not Priority.SOFT
+        recover = hard and not _full_rank(robot.frame_jacobian(q, frame))
+        if not recover:
+            ik.tool.configure(frame, prio.value if hard else "soft", 1.0, 1.0)
+            try:
+                ik.solver.solve(True)
+            except RuntimeError:
+                recover = True
+        if recover:
+            # A singular tool Jacobian (a hard task fails on it) or a hard task
+            # that conflicts with the joint limits: a tool-only soft step.
+            ik.set_q(q)
+            ik.tool.configure(frame, "soft", 1.0, 1.0)
+            ik.elbow.configure(elbow_frame, "soft", 0.0)
+            ik.posture.configure("posture", "soft", 0.0)
+            ik.regularization.configure("regularization", "soft", REACH_DAMPING)
+            ik.solver.solve(True)
+            if elbow_p is not None:  # recovery happens in the refine phase only
+                ik.elbow.configure(elbow_frame, "soft", float(elbow_weight))
+            if post is not None:
+                ik.posture.configure("posture", "soft", float(posture_weight))
+        ik.wrapper.update_kinematics()
+        q_new = ik.get_q()
+        step = float(np.abs(q_new - q).max())
+        q = q_new
+        err = pose_error(robot, q, goal, frame)
+        pe, oe = float(np.linalg.norm(err[:3])), float(np.linalg.norm(err[3:]))
+        on_target = pe <= position_tolerance and oe <= orientation_tolerance
+        if refine:
+            new_cost = _secondary_cost(
+                robot, q, elbow_p, elbow_weight, post, posture_weight, elbow_frame
+            )
+            new_cost += 1e6 * (pe**2 + oe**2)
+            lam = min(lam * 10.0, MAX_DAMPING) if new_cost > cost else max(lam * 0.5, damping)
+            cost = new_cost
+        if step <= step_tolerance:
+            if on_target and (refine or not secondary):
+                converged, reason = True, ""
+                break
+            stalls += 1
+            if not refine and reach_weight > 0.0:
+                # The soft elbow pull balances the soft tool task: drop it.
+                reach_weight = 0.0
+                ik.elbow.configure(elbow_frame, "soft", 0.0)
+                stalls = 0
+            elif stalls >= 3:
+                reason = (
+                    f"stalled {pe:.3g} m / {oe:.3g} rad from the target: out of reach or "
+                    "blocked by the joint limits"
+                )
+                break
+        else:
+            stalls = 0
+    q = np.clip(q, robot.model.lowerPositionLimit, robot.model.upperPositionLimit)
+    return _result(robot, q, goal, frame, elbow_p, elbow_frame, it, converged, reason, start)
+
+
+def solve_ik_gradient_projection(
+    robot: CableRobot,
+    target: pin.SE3 | ArrayLike,
+    *,
+    elbow: ArrayLike | None = None,
+    posture: ArrayLike | None = None,
+    q0: ArrayLike | None = None,
+    gain: float = 0.5,  # k_p [rad/m] for H = distance, [-] for the posture
+    max_step: float = 0.1,  # [rad]
+    position_tolerance: float = 1e-9,  # [m]
+    orientation_tolerance: float = 1e-9,  # [rad]
+    step_tolerance: float = 1e-10,  # [rad]
+    max_iterations: int = 20000,
+    frame: str = "tool",
+    elbow_frame: str = "elbow",
+) -> IKResult:
+    """The seed's gradient-projection IK (eq. 54) with its distance objective.
+
+    Each iteration: ``dq = J^+ e + (I - J^+ J) theta_v`` with e the tool pose
+    error, ``theta_v = -k_p grad H``, H = |elbow - C| (seed eqs. 49-53,
+    minimised) plus ``|q - posture|^2 / 2`` when a posture is given; the
+    primary step is limited to ``max_step``; joints pushed past a limit are
+    clamped and removed from J for the next step.
+
+    Args:
+        robot: The arm.
+        target: Tool pose (as :func:`solve_ik`).
+        elbow: Elbow control point C ``(3,)`` [m], or None.
+        posture: Joint posture ``(nq,)`` [rad], or None.
+        q0: Start configuration (default q = 0).
+        gain: Null-space gain k_p.
+        max_step: Largest primary step [rad].
+        position_tolerance: Tool position tolerance [m].
+        orientation_tolerance: Tool orientation tolerance [rad].
+        step_tolerance: Step [rad] below which the loop counts as converged.
+        max_iterations: Iteration budget.
+        frame: The tool frame.
+        elbow_frame: The frame pulled toward ``elbow``.
+
+    Returns:
+        An :class:`IKResult`, as :func:`solve_ik`.
+    """
+    start = time.perf_counter()
+    goal = target_pose(robot, target, frame)
+    elbow_p = _point(elbow, "elbow")
+    post = None if posture is None else check_joint_limits(robot, posture, "posture")[0]
+    q = _start(robot, q0)
+    lo, hi = robot.model.lowerPositionLimit, robot.model.upperPositionLimit
+    model, data = robot.model, robot.data
+    fid, eid = robot.frame_id(frame), robot.frame_id(elbow_frame)
+    lwa = pin.LOCAL_WORLD_ALIGNED
+    nv = robot.nv
+    blocked = np.zeros(nv, dtype=bool)
+    converged, reason, stalls, it = False, f"no convergence in {max_iterations} iterations", 0, 0
+    for it in range(1, max_iterations + 1):
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacements(model, data)
+        cur = data.oMf[fid]
+        err = np.concatenate(
+            [goal.translation - cur.translation, pin.log3(goal.rotation @ cur.rotation.T)]
+        )
+        jac = pin.getFrameJacobian(model, data, fid, lwa)
+        grad = np.zeros(nv)
+        if elbow_p is not None:
+            d = data.oMf[eid].translation - elbow_p
+            dist = float(np.linalg.norm(d))
+            if dist > 0:
+                je = pin.getFrameJacobian(model, data, eid, lwa)[:3]
+                grad += je.T @ d / dist
+        if post is not None:
+            grad += q - post
+        dq = np.zeros(nv)
+        for _ in range(2):
+            free = ~blocked
+            jf = jac[:, free]
+            pinv = np.linalg.pinv(jf, rcond=RANK_TOLERANCE)
+            primary = pinv @ err
+            norm = float(np.abs(primary).max()) if primary.size else 0.0
+            if norm > max_step:
+                primary *= max_step / norm
+            null = -gain * (grad[free] - pinv @ (jf @ grad[free]))
+            dq = np.zeros(nv)
+            dq[free] = primary + null
+            push = ((q >= hi - ACTIVE_LIMIT_TOLERANCE) & (dq > 0)) | (
+                (q <= lo + ACTIVE_LIMIT_TOLERANCE) & (dq < 0)
+            )
+            if not (push & ~blocked).any():
+                break
+            blocked |= push
+        q_new = np.clip(q + dq, lo, hi)
+        blocked = ((q_new >= hi - ACTIVE_LIMIT_TOLERANCE) & (dq > 0)) | (
+            (q_new <= lo + ACTIVE_LIMIT_TOLERANCE) & (dq < 0)
+        )
+        step = float(np.abs(q_new - q).max())
+        q = q_new
+        e2 = pose_error(robot, q, goal, frame)
+        on_target = (
+            np.linalg.norm(e2[:3]) <= position_tolerance
+            and np.linalg.norm(e2[3:]) <= orientation_tolerance
+        )
+        if step <= step_tolerance:
+            if on_target:
+                converged, reason = True, ""
+                break
+            stalls += 1
+            if stalls >= 3:
+                reason = "stalled away from the target: out of reach or blocked by the limits"
+                break
+        else:
+            stalls = 0
+    return _result(robot, q, goal, frame, elbow_p, elbow_frame, it, converged, reason, start)

@@ -22,6 +22,7 @@ reason that names the cable, its value and the violated bound.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import NamedTuple
 
@@ -29,6 +30,7 @@ import numpy as np
 import osqp
 import scipy.sparse as sp
 from numpy.typing import ArrayLike, NDArray
+from scipy.linalg.lapack import dposv
 
 from cablekit.errors import TensionBoundsError
 
@@ -70,6 +72,13 @@ def _as_bounds(value: ArrayLike, m: int, what: str) -> FloatArray:
     if np.isnan(arr).any():
         raise TensionBoundsError(f"{what} contains NaN: {arr.tolist()}; bounds must be numbers")
     return arr
+
+
+def _tolerant(lo: FloatArray, hi: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Bounds widened by the bound tolerance (relative to max(1, |bound|))."""
+    tol_lo = BOUND_TOL * np.maximum(1.0, np.abs(np.nan_to_num(lo, neginf=0.0)))
+    tol_hi = BOUND_TOL * np.maximum(1.0, np.abs(np.nan_to_num(hi, posinf=0.0)))
+    return lo - tol_lo, hi + tol_hi
 
 
 class TensionDistributor:
@@ -124,6 +133,9 @@ class TensionDistributor:
                 "finite and > 0"
             )
         self.weights = d
+        self._d_inv = 1.0 / d
+        self._unit_weights = bool((d == 1.0).all())
+        self._lo_tol, self._hi_tol = _tolerant(self.t_min, self.t_max)
         self._solver: osqp.OSQP | None = None
         self._shape: tuple[int, int] | None = None
         self._last_x: FloatArray | None = None
@@ -157,6 +169,21 @@ class TensionDistributor:
         Raises:
             TensionBoundsError: Shapes that do not fit, or non-finite entries.
         """
+        if (
+            bounds is None
+            and isinstance(W, np.ndarray)
+            and isinstance(w, np.ndarray)
+            and W.ndim == 2
+            and W.shape[0] < W.shape[1] == self.num_cables
+            and w.shape == W.shape[:1]
+            and W.dtype == w.dtype == np.float64
+            and np.isfinite(W).all()
+            and np.isfinite(w).all()
+        ):
+            # one pose, as a control loop calls it: skip the batch machinery
+            fast = self._solve_single(W, w)
+            if fast is not None:
+                return fast
         Ws, ws = self._check(W, w)
         n, k, m = Ws.shape
         lo, hi = self._sample_bounds(bounds, n)
@@ -228,6 +255,56 @@ class TensionDistributor:
                 )
         return Wa, wa
 
+    def _solve_single(self, W: FloatArray, w: FloatArray) -> TensionResult | None:
+        """One sample with the constructor's bounds: stages 1-2 on plain 2-D arrays.
+
+        The same mathematics as the batched stages with less overhead per call
+        (a control loop solves one pose at a time); None hands the sample to
+        the general path (singular system, no convergence, or OSQP needed).
+        """
+        lo, hi, lo_tol, hi_tol = self.t_min, self.t_max, self._lo_tol, self._hi_tol
+        Wd = W if self._unit_weights else W * self._d_inv
+        # LAPACK's Cholesky solve directly: ~1 us against ~4 us for np.linalg.solve
+        _, lam, info = dposv(Wd @ W.T, w)
+        if info != 0:
+            return None
+        t = lam @ Wd
+        stage = "direct"
+        below, above = t < lo_tol, t > hi_tol
+        if (below | above).any():
+            stage = "active_set"
+            at_lo, at_hi = below, above
+            for _ in range(ACTIVE_SET_ITERATIONS):
+                fixed = np.where(at_lo, lo, 0.0) + np.where(at_hi, hi, 0.0)
+                Wd = W * np.where(at_lo | at_hi, 0.0, self._d_inv)
+                _, lam, info = dposv(Wd @ W.T, w - W @ fixed)
+                if info != 0:
+                    return None
+                t = fixed + lam @ Wd
+                free = ~(at_lo | at_hi)
+                viol_lo = free & (t < lo_tol)
+                viol_hi = free & (t > hi_tol)
+                wl = lam @ W
+                tol = -1e-12 * np.maximum(1.0, np.abs(wl))
+                bad_lo = at_lo & (self.weights * lo - wl < tol)
+                bad_hi = at_hi & (wl - self.weights * hi < tol)
+                if not (viol_lo | viol_hi | bad_lo | bad_hi).any():
+                    break
+                at_lo = (at_lo & ~bad_lo) | viol_lo
+                at_hi = (at_hi & ~bad_hi) | viol_hi
+            else:
+                return None
+            if (t < lo_tol).any() or (t > hi_tol).any():
+                return None
+        r = W @ t - w
+        ww = float(w @ w)
+        residual = math.sqrt(float(r @ r) / ww) if ww > 0 else math.sqrt(float(r @ r))
+        if residual > RESIDUAL_TOL:
+            return None
+        self.stats = {"direct": 0, "active_set": 0, "osqp": 0}
+        self.stats[stage] = 1
+        return TensionResult(t[None], np.ones(1, dtype=bool), np.array([residual]), [""])
+
     def _sample_bounds(
         self, bounds: tuple[ArrayLike, ArrayLike] | None, n: int
     ) -> tuple[FloatArray, FloatArray]:
@@ -253,10 +330,8 @@ class TensionDistributor:
 
     @staticmethod
     def _within(t: FloatArray, lo: FloatArray, hi: FloatArray) -> BoolArray:
-        tol_lo = BOUND_TOL * np.maximum(1.0, np.abs(np.nan_to_num(lo, neginf=0.0)))
-        tol_hi = BOUND_TOL * np.maximum(1.0, np.abs(np.nan_to_num(hi, posinf=0.0)))
-        inside = (t >= lo - tol_lo) & (t <= hi + tol_hi)
-        return np.asarray(inside.all(axis=-1))
+        lo_tol, hi_tol = _tolerant(lo, hi)
+        return np.asarray(((t >= lo_tol) & (t <= hi_tol)).all(axis=-1))
 
     def _equality_solve(
         self,

@@ -134,3 +134,17 @@ def test_bad_input():
         td.solve(np.array([[1.0, np.nan]]), np.array([1.0]))
     with pytest.raises(TensionBoundsError, match=r"W must be \(k, 2\)"):
         td.solve(np.ones((1, 3)), np.ones(1))
+
+
+def test_one_pose_calls_match_the_batch():
+    W, w = _problems(40, seed=5)
+    td = TensionDistributor(8, 100.0, 5000.0)
+    batch = td.solve(W, w)
+    assert batch.feasible.all()
+    stages = set()
+    for k in range(40):
+        one = td.solve(W[k], w[k])
+        stages.add(max(td.stats, key=td.stats.get))
+        assert one.tensions.shape == (1, 8) and one.feasible[0]
+        np.testing.assert_allclose(one.tensions[0], batch.tensions[k], rtol=1e-10, atol=1e-8)
+    assert {"direct", "active_set"} <= stages

@@ -92,11 +92,12 @@ class _Cascade:
     delayed by ``m3``, and ``c2(i) = c2(i-1) + c1(i) - c1(i-m3)``.
     """
 
-    __slots__ = ("c1", "c1_lag", "c2", "i", "m2", "m3")
+    __slots__ = ("c1", "c1_lag", "c2", "end", "i", "m2", "m3")
 
     def __init__(self, m2: int, m3: int, delay: int) -> None:
         self.m2 = m2
         self.m3 = m3
+        self.end = m2 + m3  # from here on the sums are constant
         self.i = -delay  # local index of the next sample
         self.c1 = 0
         self.c1_lag = 0
@@ -108,6 +109,8 @@ class _Cascade:
         self.i = i + 1
         if i < 0:
             return 0, 0, 0
+        if i >= self.end:  # settled: c1 = c1_lag = m2, c2 = m2 m3
+            return self.c2, 0, 0
         d1 = 1 if i < self.m2 else 0
         lag = i - self.m3
         d1_lag = 1 if 0 <= lag < self.m2 else 0
@@ -147,14 +150,16 @@ class SCurveStream:
         self._cj = p.peak_velocity / p.dt / p.dt
         self._half_dt = 0.5 * p.dt
         self._last = p.num_samples - 1
+        self._rise_end = p.acc_lengths[0] + p.acc_lengths[1]  # last sample the rise moves
+        self._fall_start = p.decel_start  # last sample before the fall moves
         self.reset()
 
     def reset(self) -> None:
         """Restart the move from its first sample."""
         p = self.plan
         self._k = 0
-        self._rise = _Cascade(*p.acc_lengths, delay=1)
-        self._fall = _Cascade(*p.dec_lengths, delay=1 + p.decel_start)
+        self._rise = _Cascade(*p.acc_lengths, delay=0)  # stepped from sample 1 on
+        self._fall = _Cascade(*p.dec_lengths, delay=0)  # stepped from sample K + 1 on
         self._s = 0.0
         self._v = 0.0
 
@@ -169,12 +174,21 @@ class SCurveStream:
         if k > self._last:
             return self._final
         self._k = k + 1
-        ra, rd, rdd = self._rise.step()
-        fa, fd, fdd = self._fall.step()
         if k == 0:
             s = v = a = j = 0.0
         else:
+            # Only one half moves at a time (K >= m2a + m3a): step the active cascade,
+            # the other is at rest (0) or settled (c2 = m2 m3, differences 0).
             pa, pd = self._pa, self._pd
+            if k <= self._rise_end:
+                ra, rd, rdd = self._rise.step()
+                fa = fd = fdd = 0
+            elif k <= self._fall_start:
+                ra, rd, rdd = pa, 0, 0
+                fa = fd = fdd = 0
+            else:
+                ra, rd, rdd = pa, 0, 0
+                fa, fd, fdd = self._fall.step()
             v = self._cv * (ra / pa - fa / pd)
             a = self._ca * (rd / pa - fd / pd)
             j = self._cj * (rdd / pa - fdd / pd)

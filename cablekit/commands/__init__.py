@@ -8,5 +8,6 @@ parser's default. :data:`COMMANDS` lists the modules in ``--help`` order.
 COMMANDS = (
     "cablekit.commands.info",
     "cablekit.commands.reproduce",
+    "cablekit.commands.view",
     "cablekit.commands.plan",
 )

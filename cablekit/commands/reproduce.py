@@ -16,21 +16,56 @@ from cablekit.reproduce import STUDIES, run_study
 __all__ = ["register"]
 
 
+#: Studies that use the others' output files and so run last in ``all``.
+_RUN_LAST = ("scenes",)
+
+
+def _snapshot(out: Path) -> dict[str, float]:
+    return {str(p.relative_to(out)): p.stat().st_mtime for p in out.rglob("*") if p.is_file()}
+
+
 def _run(args: argparse.Namespace) -> int:
+    from cablekit.reproduce.report import StudyResult, write_report
+
     out = Path(args.out)
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise CablekitError(f"cannot create output folder {out}: {exc.strerror}") from None
-    names = list(STUDIES) if args.study == "all" else [args.study]
+    if args.study == "all":
+        names = [n for n in STUDIES if n not in _RUN_LAST] + [n for n in _RUN_LAST if n in STUDIES]
+    else:
+        names = [args.study]
     start = time.perf_counter()
     summaries = []
+    results = []
+    failed: list[str] = []
     for name in names:
         t0 = time.perf_counter()
-        summary = run_study(name, out, plots=not args.no_plots)
-        summaries.append(f"[{name}] {time.perf_counter() - t0:.1f} s\n{summary}")
+        before = _snapshot(out)
+        try:
+            summary = run_study(name, out, plots=not args.no_plots)
+        except CablekitError as exc:
+            failed.append(name)
+            summary = f"FAILED: {exc}"
+        seconds = time.perf_counter() - t0
+        summary_file = f"summary_{name}.txt"
+        try:
+            (out / summary_file).write_text(summary + "\n", encoding="utf-8")
+        except OSError as exc:
+            raise CablekitError(f"cannot write {out / summary_file}: {exc.strerror}") from None
+        after = _snapshot(out)
+        files = tuple(f for f, m in after.items() if before.get(f) != m and f != summary_file)
+        results.append(
+            StudyResult(name, STUDIES[name].description, summary, seconds, files, summary_file)
+        )
+        summaries.append(f"[{name}] {seconds:.1f} s\n{summary}")
+    report = write_report(out, results, time.perf_counter() - start)
     print("\n\n".join(summaries))
     print(f"\nwrote results to {out.resolve()} in {time.perf_counter() - start:.1f} s")
+    print(f"report: {report.resolve()}")
+    if failed:
+        raise CablekitError(f"studies failed: {', '.join(failed)} (see their summaries above)")
     return 0
 
 

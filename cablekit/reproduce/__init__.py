@@ -28,6 +28,7 @@ STUDIES: dict[str, Study] = {
     "robots": Study("cablekit.reproduce.robots", "summaries of the bundled robots"),
     "cdpr": Study("cablekit.reproduce.cdpr", "seed 000: cdpr6 straight vs catenary ID (+ cogiro8)"),
     "arm": Study("cablekit.reproduce.arm", "seed 002: arm8 placo IK, stiffness map, weight test"),
+    "scenes": Study("cablekit.reproduce.scenes", "meshcat scenes of every robot (static HTML)"),
 }
 
 

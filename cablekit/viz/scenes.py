@@ -1,0 +1,248 @@
+"""The standard scenes: each bundled robot at rest, the seed trajectories, any URDF.
+
+Each function returns a :class:`MeshcatViewer` holding the scene; save it
+with ``viewer.save_html(path)`` or embed it with ``viewer.embedded(key)``.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from cablekit.errors import ViewerError
+from cablekit.robots import CableRobot, example_robot_data_dir, example_robot_urdf, load_robot
+from cablekit.viz.cable_state import heavy_cables
+from cablekit.viz.meshcat_scene import PLATFORM_FRAME, MeshcatViewer
+
+__all__ = [
+    "Trajectory",
+    "arm_scene",
+    "platform_scene",
+    "read_trajectory_csv",
+    "seed_circle",
+    "urdf_scene",
+]
+
+FloatArray = NDArray[np.float64]
+
+#: Columns of a platform trajectory file, and their q index (q = x, y, z, yaw, pitch, roll).
+PLATFORM_COLUMNS = {"x": 0, "y": 1, "z": 2, "yaw": 3, "pitch": 4, "roll": 5}
+#: Time between configurations of a file without a ``t`` column [s].
+DEFAULT_STEP = 1.0
+
+
+class Trajectory(NamedTuple):
+    """Samples of a robot's motion.
+
+    Attributes:
+        t: ``(n,)`` times [s].
+        q: ``(n, nq)`` configurations.
+        v: ``(n, nv)`` velocities (``None``: derive by finite differences).
+        a: ``(n, nv)`` accelerations (``None``: derive by finite differences).
+        tensions: ``(n, m)`` tensions from the file [N], or ``None``.
+    """
+
+    t: FloatArray
+    q: FloatArray
+    v: FloatArray | None = None
+    a: FloatArray | None = None
+    tensions: FloatArray | None = None
+
+
+def seed_circle(samples: int = 121) -> Trajectory:
+    """Seed 000's circle, with its exact velocities and accelerations.
+
+    x = 20 + 3 sin(0.1 t), y = 20 + 3 cos(0.1 t), z = 150 m, roll = -pi,
+    for t in [0, 20 pi] s.
+    """
+    t = np.linspace(0.0, 20.0 * math.pi, samples)
+    q = np.zeros((samples, 6))
+    q[:, 0] = 20 + 3 * np.sin(0.1 * t)
+    q[:, 1] = 20 + 3 * np.cos(0.1 * t)
+    q[:, 2] = 150.0
+    q[:, 5] = -math.pi
+    v = np.zeros_like(q)
+    v[:, 0] = 0.3 * np.cos(0.1 * t)
+    v[:, 1] = -0.3 * np.sin(0.1 * t)
+    a = np.zeros_like(q)
+    a[:, 0] = -0.03 * np.sin(0.1 * t)
+    a[:, 1] = -0.03 * np.cos(0.1 * t)
+    return Trajectory(t, q, v, a)
+
+
+def _is_platform(robot: CableRobot) -> bool:
+    return robot.model.existFrame(PLATFORM_FRAME) and robot.joint_names[:3] == ["x", "y", "z"]
+
+
+def platform_scene(
+    robot: CableRobot | str,
+    q: ArrayLike | None = None,
+    trajectory: Trajectory | None = None,
+    *,
+    speed: float = 4.0,
+    title: str | None = None,
+    serve: bool = False,
+) -> MeshcatViewer:
+    """A platform robot (cdpr6, cogiro8) at ``q`` or along ``trajectory``.
+
+    Cables hang as catenaries (tensions from catenary inverse dynamics) when
+    they have weight and the solve succeeds, else they are straight.
+
+    Args:
+        robot: The robot or its name.
+        q: Configuration (default: the neutral one); ignored with a trajectory.
+        trajectory: Motion to animate; its velocities/accelerations default
+            to finite differences of q.
+        speed: Playback speed factor of the animation [-].
+        title: Scene title.
+        serve: Also start a live meshcat server (see :class:`MeshcatViewer`).
+    """
+    bot = load_robot(robot) if isinstance(robot, str) else robot
+    if trajectory is None:
+        qs = np.atleast_2d(bot.neutral() if q is None else np.asarray(q, dtype=float))
+        drawing = heavy_cables(bot, qs)
+        viewer = MeshcatViewer(serve=serve, title=title or f"{bot.name}: {drawing.model} cables")
+        viewer.show(
+            bot, qs[0], tensions=drawing.tensions[0], cable_points=[p[0] for p in drawing.points]
+        )
+        return viewer
+    v, a = _derivatives(trajectory)
+    drawing = heavy_cables(bot, trajectory.q, v, a)
+    viewer = MeshcatViewer(
+        serve=serve, title=title or f"{bot.name}: trajectory, {drawing.model} cables"
+    )
+    viewer.animate(
+        bot,
+        trajectory.t,
+        trajectory.q,
+        tensions=drawing.tensions,
+        cable_points=drawing.points,
+        speed=speed,
+    )
+    return viewer
+
+
+def arm_scene(
+    q: ArrayLike | None = None,
+    trajectory: Trajectory | None = None,
+    *,
+    robot: CableRobot | None = None,
+    title: str | None = None,
+    serve: bool = False,
+) -> MeshcatViewer:
+    """The arm at ``q`` or stepping through ``trajectory``'s configurations.
+
+    Tensions come from the trajectory when it has them, else from static
+    equilibrium (:func:`~cablekit.viz.cable_state.static_tensions`).
+    """
+    bot = robot or load_robot("arm8")
+    if trajectory is None:
+        config = bot.neutral() if q is None else np.asarray(q, dtype=float)
+        viewer = MeshcatViewer(serve=serve, title=title or f"{bot.name}: static tensions")
+        viewer.show(bot, config)
+        return viewer
+    viewer = MeshcatViewer(
+        serve=serve, title=title or f"{bot.name}: {len(trajectory.t)} configurations"
+    )
+    viewer.animate(bot, trajectory.t, trajectory.q, tensions=trajectory.tensions)
+    return viewer
+
+
+def urdf_scene(
+    name_or_path: str | Path = "ur5", q: ArrayLike | None = None, *, meshes: str = "visual"
+) -> MeshcatViewer:
+    """Any URDF through Pinocchio's ``MeshcatVisualizer`` (default: example-robot-data's UR5).
+
+    ``meshes="collision"`` draws the (usually much smaller) collision meshes.
+    """
+    path = Path(name_or_path)
+    if not path.is_file():
+        path = example_robot_urdf(str(name_or_path))
+    share = example_robot_data_dir().parent.parent
+    viewer = MeshcatViewer(title=f"{path.stem} ({meshes} meshes, Pinocchio MeshcatVisualizer)")
+    viewer.show_urdf(path, q, package_dirs=[share, path.parent], meshes=meshes)
+    return viewer
+
+
+def _derivatives(tr: Trajectory) -> tuple[FloatArray, FloatArray]:
+    if tr.v is not None and tr.a is not None:
+        return tr.v, tr.a
+    if len(tr.t) < 3:
+        zeros = np.zeros_like(tr.q)
+        return zeros, zeros
+    v = np.gradient(tr.q, tr.t, axis=0)
+    return v, np.gradient(v, tr.t, axis=0)
+
+
+def read_trajectory_csv(path: str | Path, robot: CableRobot) -> Trajectory:
+    """Read a trajectory file for ``robot``.
+
+    Platform robots need columns ``t,x,y,z,roll,pitch,yaw`` (``cdpr_circle.csv``);
+    other robots need ``q1..q<nq>`` (``arm_stiffness_map.csv``), with ``t``
+    optional (default one configuration per second) and tensions ``t1..t<m>``
+    optional. Other columns are ignored.
+
+    Raises:
+        ViewerError: Unreadable file, missing columns, non-numeric values.
+    """
+    file = Path(path)
+    try:
+        with file.open(newline="") as handle:
+            rows = list(csv.reader(handle))
+    except OSError as exc:
+        raise ViewerError(f"cannot read the trajectory: {exc.strerror}", file) from None
+    if not rows or not rows[0]:
+        raise ViewerError("the trajectory file is empty; it needs a header row", file)
+    header = [h.strip() for h in rows[0]]
+    body = [r for r in rows[1:] if any(cell.strip() for cell in r)]
+    if not body:
+        raise ViewerError("the trajectory file has a header but no data rows", file)
+    platform = _is_platform(robot)
+    if platform:
+        needed = ["t", *PLATFORM_COLUMNS]
+    else:
+        needed = [f"q{i + 1}" for i in range(robot.nq)]
+    missing = [c for c in needed if c not in header]
+    if missing:
+        raise ViewerError(
+            f"missing columns {', '.join(missing)} for {robot.name}; the file has "
+            f"{', '.join(header)}; needed: {', '.join(needed)}",
+            file,
+        )
+    index = {name: k for k, name in enumerate(header)}
+    tension_cols = [f"t{i + 1}" for i in range(robot.num_cables)]
+    wanted = needed + (["t"] if "t" in index and "t" not in needed else [])
+    if not platform and all(c in index for c in tension_cols):
+        wanted += tension_cols
+    values = np.empty((len(body), len(wanted)))
+    for r, row in enumerate(body, start=2):
+        for k, name in enumerate(wanted):
+            try:
+                values[r - 2, k] = float(row[index[name]])
+            except (IndexError, ValueError):
+                cell = row[index[name]] if index[name] < len(row) else "<missing>"
+                raise ViewerError(
+                    f"line {r}, column {name!r}: {cell!r} is not a number", file
+                ) from None
+    col = {name: values[:, k] for k, name in enumerate(wanted)}
+    if platform:
+        q = np.zeros((len(body), robot.nq))
+        for name, j in PLATFORM_COLUMNS.items():
+            q[:, j] = col[name]
+    else:
+        q = np.stack([col[f"q{i + 1}"] for i in range(robot.nq)], axis=1)
+    t = col["t"] if "t" in col else DEFAULT_STEP * np.arange(len(body), dtype=float)
+    if len(t) > 1 and np.any(np.diff(t) <= 0):
+        raise ViewerError("column 't' must increase from row to row", file)
+    tensions = (
+        np.stack([col[c] for c in tension_cols], axis=1)
+        if not platform and all(c in col for c in tension_cols)
+        else None
+    )
+    robot.check_configuration(q)
+    return Trajectory(t, q, tensions=tensions)

@@ -24,7 +24,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from cablekit.errors import TrajectoryError
-from cablekit.kinematics.scurve import SCurvePlan, Trajectory, plan_s_curve, unit_profile
+from cablekit.kinematics.scurve import (
+    SCurvePlan,
+    Trajectory,
+    plan_s_curve,
+    sample_times,
+    unit_profile,
+)
 from cablekit.robots import CableRobot
 
 __all__ = [
@@ -265,9 +271,8 @@ def plan_arm_move(
     scale = 1.0
     best: _Timing | None = None
     for _ in range(MAX_RETIMING):
-        plan = plan_s_curve(
-            g, *(scale * x for x in limits[:3]), dt, *(scale * x for x in limits[3:])
-        )
+        v, a, j, a_d, j_d = (scale * x for x in limits)
+        plan = plan_s_curve(g, v, a, j, dt, a_d, j_d)
         shape = unit_profile(plan)
         velocity = slope(shape[0]) * shape[1][:, None]
         ratio = _limit_ratios(velocity, dt, plan.decel_start, limits)
@@ -280,7 +285,7 @@ def plan_arm_move(
     if best is None:  # pragma: no cover - the re-timing converges in 2-3 rounds
         raise TrajectoryError("limits", limits, "limits the re-timing can satisfy")
     plan, (s, sd, sdd, sddd), velocity, ratio = best
-    t = np.arange(plan.num_samples) * dt
+    t = sample_times(plan.num_samples, dt)
     q = qa + s[:, None] * delta
     q[s == 1.0] = qb  # exactly on target (qa + (qb - qa) may differ from qb by an ulp)
     joints = Trajectory(

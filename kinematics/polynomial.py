@@ -20,7 +20,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike
 
-from cablekit.kinematics.scurve import FloatArray, Trajectory, optimal_move
+from cablekit.kinematics.scurve import FloatArray, Trajectory, optimal_move, sample_times
 from cablekit.kinematics.streaming import SCurveInput, SCurveOutput, StreamStatus
 
 __all__ = ["PolynomialPlan", "PolynomialStream", "plan_polynomial", "polynomial_s_curve"]
@@ -128,7 +128,7 @@ def polynomial_s_curve(
         first at or after the end (at rest, ``p == distance``).
     """
     plan = plan_polynomial(distance, v_max, a_max, j_max, dt, a_max_dec, j_max_dec)
-    t = np.arange(plan.num_samples) * plan.dt
+    t = sample_times(plan.num_samples, plan.dt)
     s, v, a, j = _evaluate(plan, t)
     d = np.asarray(distance, dtype=float)
     duration = float(t[-1])

@@ -61,6 +61,7 @@ __all__ = [
     "optimal_peak_velocity",
     "plan_s_curve",
     "s_curve",
+    "sample_times",
     "step_counts",
     "trajectory_from_plan",
     "unit_profile",
@@ -350,12 +351,12 @@ def optimal_move(
     if not moving.any():
         return OptimalMove(dt, (0.0,) * 5, 0.0, (0.0, 0.0), (0.0, 0.0), 0.0)
     # Limits of the normalised shape s(t) in [0, 1]: the tightest axis rules.
-    unit = {
+    shape = {
         name: float(np.min(np.broadcast_to(lim, size.shape)[moving] / size[moving]))
         for name, lim in limits.items()
     }
-    v, a1, j1 = unit["v_max"], unit["a_max"], unit["j_max"]
-    a2, j2 = unit["a_max_dec"], unit["j_max_dec"]
+    v, a1, j1 = shape["v_max"], shape["a_max"], shape["j_max"]
+    a2, j2 = shape["a_max_dec"], shape["j_max_dec"]
 
     vp = optimal_peak_velocity(v, a1, j1, a2, j2)
     t2a, t3a = _filter_times(vp, a1, j1)
@@ -473,11 +474,16 @@ def _output_gains(plan: SCurvePlan) -> tuple[float, float, float]:
     return plan.peak_velocity, plan.peak_velocity / plan.dt, plan.peak_velocity / plan.dt / plan.dt
 
 
+def sample_times(n: int, dt: float) -> FloatArray:
+    """``k dt`` for ``k = 0 .. n-1`` [s]."""
+    return np.asarray(np.arange(n) * dt, dtype=np.float64)
+
+
 def trajectory_from_plan(plan: SCurvePlan, distance: ArrayLike) -> Trajectory:
     """Sample ``plan`` for ``distance`` (a number, or one per axis) as a :class:`Trajectory`."""
     d = np.asarray(distance, dtype=float)
     s, v, a, j = unit_profile(plan)
-    t = np.arange(plan.num_samples) * plan.dt
+    t = sample_times(plan.num_samples, plan.dt)
     if d.ndim == 0:
         scale = float(d)
         return Trajectory(t, scale * s, scale * v, scale * a, scale * j, plan.duration)

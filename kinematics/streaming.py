@@ -152,6 +152,7 @@ class SCurveStream:
         self._last = p.num_samples - 1
         self._rise_end = p.acc_lengths[0] + p.acc_lengths[1]  # last sample the rise moves
         self._fall_start = p.decel_start  # last sample before the fall moves
+        self._final: SCurveOutput  # the final sample at rest, set when it is produced
         self.reset()
 
     def reset(self) -> None:

@@ -49,7 +49,7 @@ def seed_trajectory(step: float = SEED_STEP) -> tuple[FloatArray, ...]:
     x = 20 + 3 sin(0.1 t), y = 20 + 3 cos(0.1 t), z = 150 m, roll = -pi,
     pitch = yaw = 0, t in [0, 20 pi] s; v and a are the exact derivatives.
     """
-    t = np.arange(0.0, 20.0 * np.pi + 1e-9, step)
+    t: FloatArray = np.arange(0.0, 20.0 * np.pi + 1e-9, step, dtype=float)
     n = len(t)
     q, v, a = np.zeros((n, 6)), np.zeros((n, 6)), np.zeros((n, 6))
     q[:, 0] = 20.0 + 3.0 * np.sin(0.1 * t)
@@ -65,7 +65,7 @@ def seed_trajectory(step: float = SEED_STEP) -> tuple[FloatArray, ...]:
 
 def cogiro_trajectory(step: float = COGIRO_STEP) -> tuple[FloatArray, ...]:
     """cogiro8's circle: radius 2 m at z = 2 m, period 10 s, identity orientation."""
-    t = np.arange(0.0, 10.0 + 1e-9, step)
+    t: FloatArray = np.arange(0.0, 10.0 + 1e-9, step, dtype=float)
     om = 2.0 * np.pi / 10.0
     n = len(t)
     q, v, a = np.zeros((n, 6)), np.zeros((n, 6)), np.zeros((n, 6))

@@ -98,7 +98,9 @@ class CatenaryDerivatives(NamedTuple):
     unstretched: FloatArray
 
 
-def _fail(message: str, index: tuple[int, ...], names: Sequence[str] | None, **values: object):
+def _fail(
+    message: str, index: tuple[int, ...], names: Sequence[str] | None, **values: object
+) -> CatenaryError:
     cable = None
     if names is not None and index:
         cable = names[index[-1] % len(names)]
@@ -311,7 +313,7 @@ def elastic_catenary_from_h(
     rhs[..., :, 0] = -J[..., :, 0]
     rhs[..., 0, 1] = 1.0
     rhs[..., 1, 2] = 1.0
-    dy = np.linalg.solve(Jy, rhs)  # (..., 2, 3): rows d V, d L0
+    dy = np.asarray(np.linalg.solve(Jy, rhs), dtype=np.float64)  # (..., 2, 3): d V, d L0
     dV, dL0 = dy[..., 0, :], dy[..., 1, :]
     dH = np.zeros_like(dV)
     dH[..., 0] = 1.0

@@ -227,7 +227,7 @@ def _check_tensions(robot: CableRobot, tensions: ArrayLike, n: int) -> FloatArra
     if bad.any():
         k, i = (int(v) for v in np.argwhere(bad)[0])
         raise StiffnessError(
-            f"cable {robot.cable_names[i]!r} has tension {t[k, i]!r} N; valid: finite and "
+            f"cable {robot.cable_names[i]!r} has tension {float(t[k, i])!r} N; valid: finite and "
             ">= 0 (a cable can only pull)"
         )
     return np.array(t)
@@ -337,7 +337,7 @@ def _degenerate_fallback(
         max_iter=50000,
         polishing=True,
     )
-    x = solver.solve().x
+    x = solver.solve(raise_error=False).x
     if x is None or not np.isfinite(x).all():
         return None
     at_lo = x <= lo + 1e-6

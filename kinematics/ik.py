@@ -51,7 +51,7 @@ ACTIVE_LIMIT_TOLERANCE = 1e-6
 #: Configurations beyond a limit by more than this are rejected [rad].
 LIMIT_TOLERANCE = 1e-9
 #: Smallest singular value ratio of the tool Jacobian for a hard task [-].
-RANK_TOLERANCE = 1e-6
+RANK_TOLERANCE = 1e-9
 #: Regularization weight of the reach phase [cost] / [rad^2].
 REACH_DAMPING = 1e-4
 #: Elbow weight of the reach phase, relative to ``elbow_weight`` [-].

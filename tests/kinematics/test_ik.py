@@ -1,0 +1,160 @@
+"""Arm IK on placo (tool task first, elbow in its null space) and the gradient-projection baseline."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import cablekit
+from cablekit.control.stiffness_planning import PLANNING_TARGET, control_points
+from cablekit.errors import ConfigurationError, IKError
+from cablekit.kinematics import IKResult, Priority, solve_ik, solve_ik_gradient_projection
+from cablekit.kinematics.ik import ACTIVE_LIMIT_TOLERANCE
+
+
+@pytest.fixture(scope="module")
+def arm():
+    return cablekit.load_robot("arm8")
+
+
+@pytest.fixture(scope="module")
+def solutions(arm):
+    return [solve_ik(arm, PLANNING_TARGET, elbow=c) for c in control_points()]
+
+
+def tool_errors(robot, q, target):
+    cur = robot.frame_placement(q, "tool")
+    return (
+        np.linalg.norm(cur.translation - target.translation),
+        np.linalg.norm(pin.log3(target.rotation.T @ cur.rotation)),
+    )
+
+
+def test_control_points_match_the_seed():
+    pts = control_points()
+    assert pts.shape == (24, 3)
+    alpha = np.radians(15.0 * np.arange(24))
+    assert np.allclose(pts[:, 0], 0.208)
+    assert np.allclose(pts[:, 1], 0.1 * np.sin(alpha))
+    assert np.allclose(pts[:, 2], 0.1 * np.cos(alpha))
+
+
+def test_all_24_solutions_reach_the_target_within_limits(arm, solutions):
+    target = pin.SE3(np.eye(3), np.array(PLANNING_TARGET))  # rest orientation is identity
+    limit = arm.model.upperPositionLimit
+    for res, c in zip(solutions, control_points()):
+        assert isinstance(res, IKResult)
+        assert res.converged, res.reason
+        pe, oe = tool_errors(arm, res.q, target)  # independent forward kinematics
+        assert pe <= 1e-6 and oe <= 1e-6
+        assert res.position_error <= 1e-9 and res.orientation_error <= 1e-9
+        assert (np.abs(res.q) <= limit + 1e-12).all()
+        assert np.abs(res.q).max() <= np.radians(35.0) + 5e-5  # limit 0.6109 rad
+        assert res.elbow_distance == pytest.approx(
+            np.linalg.norm(arm.frame_position(res.q, "elbow") - c), abs=1e-12
+        )
+
+
+def test_solutions_are_constrained_stationary_points(arm, solutions):
+    """First-order optimality: the elbow-distance gradient has no component in the
+    null space of the tool Jacobian restricted to the joints that are not at a limit."""
+    lo, hi = arm.model.lowerPositionLimit, arm.model.upperPositionLimit
+    for res, c in zip(solutions, control_points()):
+        q = res.q
+        free = (q > lo + ACTIVE_LIMIT_TOLERANCE) & (q < hi - ACTIVE_LIMIT_TOLERANCE)
+        jt = arm.frame_jacobian(q, "tool")[:, free]
+        je = arm.frame_jacobian(q, "elbow")[:3, free]
+        grad = je.T @ (arm.frame_position(q, "elbow") - c)
+        null = np.eye(free.sum()) - np.linalg.pinv(jt) @ jt
+        assert np.linalg.norm(null @ grad) <= 1e-6
+
+
+def test_active_limits_are_reported(arm, solutions):
+    lo, hi = arm.model.lowerPositionLimit, arm.model.upperPositionLimit
+    for res in solutions:
+        at = (res.q <= lo + ACTIVE_LIMIT_TOLERANCE) | (res.q >= hi - ACTIVE_LIMIT_TOLERANCE)
+        assert res.active_limits == tuple(np.array(arm.joint_names)[at])
+    assert any(res.active_limits for res in solutions)
+
+
+def test_elbow_target_changes_the_configuration(solutions):
+    qs = np.array([r.q for r in solutions])
+    assert np.ptp(qs, axis=0).max() > 0.5
+
+
+def test_straight_arm_start_with_every_priority(arm):
+    """q = 0 is singular (no x motion, no roll): a hard task there fails in placo; the
+    reach phase is soft, so every priority solves the seed's move from q = 0."""
+    for prio in (Priority.HARD, Priority.SCALED):
+        res = solve_ik(arm, PLANNING_TARGET, elbow=(0.208, 0.0, 0.1), priority=prio)
+        assert res.converged, (prio, res.reason)
+        assert res.position_error <= 1e-9, prio
+    # SOFT keeps the tool task a weighted least-squares term: a compromise with the
+    # elbow, reported as such (no exception).
+    soft = solve_ik(arm, PLANNING_TARGET, elbow=(0.208, 0.0, 0.1), priority=Priority.SOFT)
+    assert 0.0 < soft.position_error < 0.05
+    lone = solve_ik(arm, PLANNING_TARGET, priority=Priority.SOFT)
+    assert lone.converged and lone.position_error <= 1e-9
+
+
+def test_target_at_the_singularity(arm):
+    """The straight-arm pose itself: reached without a rank-deficient hard task."""
+    rest = arm.frame_placement(arm.neutral(), "tool")
+    res = solve_ik(arm, rest, q0=np.full(arm.nq, 0.05))
+    assert res.converged and res.position_error <= 1e-9 and res.orientation_error <= 1e-9
+
+
+def test_posture_task(arm):
+    posture = np.array([0.1, -0.2, 0.2, 0.1, -0.1, 0.2, -0.2, 0.1])
+    res = solve_ik(arm, PLANNING_TARGET, posture=posture)
+    assert res.converged and res.position_error <= 1e-9
+    free = solve_ik(arm, PLANNING_TARGET)
+    assert np.linalg.norm(res.q - posture) < np.linalg.norm(free.q - posture)
+
+
+def test_priority_wraps_placo_strings():
+    assert [p.value for p in Priority] == ["soft", "hard", "scaled"]
+    assert Priority("hard") is Priority.HARD
+
+
+def test_unreachable_target_reports_non_convergence(arm):
+    res = solve_ik(arm, (1.0, 0.0, 0.0), elbow=(0.208, 0.0, 0.1))
+    assert not res.converged
+    assert "out of reach" in res.reason or "no convergence" in res.reason
+    assert res.position_error > 0.5
+    assert (np.abs(res.q) <= arm.model.upperPositionLimit + 1e-12).all()
+    base = solve_ik_gradient_projection(arm, (1.0, 0.0, 0.0), max_iterations=300)
+    assert not base.converged and base.position_error > 0.5
+
+
+def test_nan_target(arm):
+    with pytest.raises(IKError, match="target has a non-finite entry"):
+        solve_ik(arm, (0.39, np.nan, 0.05))
+    with pytest.raises(IKError, match="target has a non-finite entry"):
+        solve_ik_gradient_projection(arm, (0.39, np.nan, 0.05))
+
+
+def test_bad_target_shape_and_elbow(arm):
+    with pytest.raises(IKError, match=r"target has shape \(2,\)"):
+        solve_ik(arm, (0.39, 0.0))
+    with pytest.raises(IKError, match="elbow must be 3 finite numbers"):
+        solve_ik(arm, PLANNING_TARGET, elbow=(0.2, np.inf, 0.0))
+    with pytest.raises(IKError, match="not a rotation matrix"):
+        solve_ik(arm, 2.0 * np.eye(4))
+
+
+def test_start_outside_the_limits(arm):
+    q0 = np.zeros(8)
+    q0[1] = -1.0
+    with pytest.raises(ConfigurationError, match=r"q0 joint 'm1_pitch' = -1 rad is outside"):
+        solve_ik(arm, PLANNING_TARGET, q0=q0)
+
+
+def test_gradient_projection_baseline_same_interface(arm, solutions):
+    c = control_points()[0]
+    base = solve_ik_gradient_projection(arm, PLANNING_TARGET, elbow=c)
+    assert isinstance(base, IKResult)
+    assert base.converged and base.position_error <= 1e-9 and base.orientation_error <= 1e-9
+    # N = 1: both methods find the same constrained minimum of the elbow distance.
+    assert np.abs(base.q - solutions[0].q).max() < 1e-6
+    assert base.elbow_distance == pytest.approx(solutions[0].elbow_distance, abs=1e-9)
+    assert base.iterations > 5 * solutions[0].iterations

@@ -25,20 +25,24 @@ that is ``v(k) = V (S_acc(k) - S_dec(k - K))``, the difference of two
 filtered unit steps, with ``K`` the sample at which the deceleration starts.
 
 Discrete time: every filter length is a whole number of samples ``m``,
-rounded up from the continuous optimum, and ``V`` is then chosen as large
-as the rounded lengths allow without exceeding any limit, so the end
-position stays exact and the duration is at most 4 samples longer than the
-continuous optimum. Sampled quantities obey
+rounded down or up from the continuous optimum (the shortest combination
+wins), and ``V`` is then chosen as large as the rounded lengths allow
+without exceeding any limit, so the end position stays exact and the
+duration is at most 4 samples (all lengths rounded up) longer than the
+continuous optimum, which it can never beat. Sampled quantities obey
 
 * ``a[k] = (v[k] - v[k-1]) / dt`` and ``j[k] = (a[k] - a[k-1]) / dt``
-  (exact backward differences: the limits hold for these samples, not
-  only approximately);
+  (computed from the exact integer differences, so equal to the backward
+  differences of ``v`` up to rounding): the limits hold for these samples,
+  not only approximately;
 * ``p[k] = p[k-1] + (v[k] + v[k-1]) dt / 2`` (exact integral of the
   piecewise-linear velocity), with ``p[-1] == distance`` exactly.
 
 Several axes (the 12 cables of a robot) are planned as one normalised shape
-``s(t)`` from 0 to 1, scaled per axis: they start and finish on the same
-samples and each stays within its own limits.
+``s(t)`` from 0 to 1, scaled per axis (phase synchronisation): they start
+and finish on the same samples and each stays within its own limits. The
+shape's limits are the tightest ``v_i / |D_i|``, ``a_i / |D_i|``,
+``j_i / |D_i|``; with common limits this is the longest axis's own optimum.
 """
 
 from __future__ import annotations
@@ -221,7 +225,11 @@ def optimal_peak_velocity(v: float, a1: float, j1: float, a2: float, j2: float) 
     ``1 / vp + (T_acc + T_dec) / 2`` decreases with ``vp``, so the optimum
     is ``v`` when ``f(v) <= 1`` and otherwise the root of ``f(vp) = 1``
     (``f`` is increasing and convex: Newton from above converges
-    monotonically).
+    monotonically). With symmetric limits the root has the closed forms
+    ``vp = (sqrt(a^4 / j^2 + 4 a) - a^2 / j) / 2`` when ``vp j >= a^2``
+    (the acceleration limit is still reached) and ``vp = (j / 4)^(1/3)``
+    otherwise (jerk phases only), the unit-distance cases of Biagiotti &
+    Melchiorri's double-S.
 
     Args:
         v: Velocity limit [1/s].
@@ -405,19 +413,44 @@ def plan_s_curve(
     dt = move.dt
     if move.peak_velocity == 0.0:
         return SCurvePlan(dt, 0, (1, 1), (1, 1), 0.0, 1, 0.0)
-    v, a1, j1, a2, j2 = move.limits
     t2a, t3a = move.acc_times
     t2d, t3d = move.dec_times
+    # Any whole-sample lengths are feasible once V is taken from them (below);
+    # try each continuous length rounded down and up and keep the shortest move.
+    best: SCurvePlan | None = None
+    for acc in _box_candidates(t2a, t3a, dt):
+        for dec in _box_candidates(t2d, t3d, dt):
+            plan = _discrete_plan(acc, dec, move)
+            if best is None or (plan.num_samples, _plan_jerk(plan)) < (
+                best.num_samples,
+                _plan_jerk(best),
+            ):
+                best = plan
+    assert best is not None
+    return best
 
-    def up(seconds: float) -> int:
-        return max(1, math.ceil(seconds / dt * (1.0 - _ROUND_SLACK)))
 
-    m3a = up(t3a)
-    m2a = max(m3a, up(t2a))
-    m3d = up(t3d)
-    m2d = max(m3d, up(t2d))
-    # Largest cruise velocity the rounded boxes allow: peaks are V, V/(m2 dt)
-    # and V/(m2 m3 dt^2) on each side.
+def _box_candidates(t2: float, t3: float, dt: float) -> set[tuple[int, int]]:
+    """Whole-sample box lengths ``(m2, m3)``, ``m2 >= m3 >= 1``, around ``(T2, T3)``."""
+    out = set()
+    for m3 in {math.floor(t3 / dt), math.ceil(t3 / dt * (1.0 - _ROUND_SLACK))}:
+        m3 = max(1, m3)
+        for m2 in {math.floor(t2 / dt), math.ceil(t2 / dt * (1.0 - _ROUND_SLACK))}:
+            out.add((max(m3, m2), m3))
+    return out
+
+
+def _plan_jerk(plan: SCurvePlan) -> float:
+    return max(plan.peak_jerk, plan.peak_jerk_dec)
+
+
+def _discrete_plan(acc: tuple[int, int], dec: tuple[int, int], move: OptimalMove) -> SCurvePlan:
+    """The fastest sampled move with boxes ``acc`` and ``dec`` within ``move.limits``."""
+    dt = move.dt
+    v, a1, j1, a2, j2 = move.limits
+    (m2a, m3a), (m2d, m3d) = acc, dec
+    # Largest cruise velocity the boxes allow: peaks are V, V/(m2 dt) and
+    # V/(m2 m3 dt^2) on each side.
     v_lim = min(
         v,
         a1 * m2a * dt,
@@ -432,7 +465,7 @@ def plan_s_curve(
     k = max(m2a + m3a, math.ceil(1.0 / (dt * v_lim) - 0.5 * skew))
     peak = 2.0 / (dt * (2 * k + skew))
     num = k + m2d + m3d + 1
-    return SCurvePlan(dt, k, (m2a, m3a), (m2d, m3d), peak, num, move.duration)
+    return SCurvePlan(dt, k, acc, dec, peak, num, move.duration)
 
 
 def unit_profile(plan: SCurvePlan) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:

@@ -171,7 +171,11 @@ def joint_to_cable(
     if v is None:
         velocity = np.gradient(lengths, ts, axis=0) if ts.shape[0] > 1 else np.zeros_like(lengths)
     else:
-        vs, _ = robot.check_velocity(np.asarray(v, dtype=float).reshape(qs.shape[0], -1))
+        vs, _ = robot.check_velocity(v)
+        if vs.shape[0] != qs.shape[0]:
+            raise TrajectoryError(
+                "v", f"{vs.shape[0]} samples", f"{qs.shape[0]} samples, one velocity per q"
+            )
         velocity = np.einsum("nmv,nv->nm", robot.cable_jacobian(qs), vs)
     displacement = lengths - lengths[0]
     motor_angle = 2.0 * math.pi * displacement / actuation.lead

@@ -63,6 +63,8 @@ def test_joint_to_cable_units_and_exact_speeds(arm) -> None:
     np.testing.assert_allclose(g.velocity[1:-1], fd, rtol=0, atol=1e-12)
     with pytest.raises(TrajectoryError, match="one time per q"):
         joint_to_cable(arm, t[:-1], q)
+    with pytest.raises(TrajectoryError, match="one velocity per q"):
+        joint_to_cable(arm, t, q, np.zeros((3, 8)))
 
 
 def test_arm_move_reaches_target_together_and_within_cable_limits(arm, move) -> None:

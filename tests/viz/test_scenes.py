@@ -69,7 +69,9 @@ def test_fit_camera_sees_every_point_and_is_tight(scale: float) -> None:
     fov, aspect = 45.0, 4 / 3
     cam = fit_camera(pts, azimuth=-60, elevation=25, fov=fov, aspect=aspect, margin=1.0)
     back = view_direction(-60, 25)
-    np.testing.assert_allclose((cam.position - cam.target) / np.linalg.norm(cam.position - cam.target), back)
+    np.testing.assert_allclose(
+        (cam.position - cam.target) / np.linalg.norm(cam.position - cam.target), back
+    )
     right = np.cross(-back, [0, 0, 1.0])
     right /= np.linalg.norm(right)
     up = np.cross(right, -back)
@@ -123,7 +125,9 @@ def test_cdpr6_scene_frustum_anchors_and_sagging_catenaries() -> None:
         objs = objects(viewer, "/meshcat/cdpr6/platform")
         geom = objs["/meshcat/cdpr6/platform"]["geometries"][0]
         assert geom["type"] == "CylinderGeometry"
-        assert (geom["radiusTop"], geom["radiusBottom"], geom["height"]) == pytest.approx((5, 5, 4), rel=0.01)
+        assert (geom["radiusTop"], geom["radiusBottom"], geom["height"]) == pytest.approx(
+            (5, 5, 4), rel=0.01
+        )
         tf = transforms(viewer, "/meshcat/cdpr6/")
         anchor = tf["/meshcat/cdpr6/anchors/anchor_4"][:3, 3]
         np.testing.assert_allclose(anchor, (250, 0, 210), atol=1e-9)
@@ -135,7 +139,10 @@ def test_cdpr6_scene_frustum_anchors_and_sagging_catenaries() -> None:
             np.testing.assert_allclose(ends[-1][1], drawing.points[c][0, -1], atol=1e-3)
             np.testing.assert_allclose(ends[-1][1], robot.route_points(q)[c][-1], atol=1e-3)
         # cable 1 (a few kN over ~250 m) sags metres below its chord
-        mid = 0.5 * (segment_ends(tf[f"/meshcat/cdpr6/cables/c1/s07"])[0] + segment_ends(tf["/meshcat/cdpr6/cables/c1/s07"])[1])
+        mid = 0.5 * (
+            segment_ends(tf[f"/meshcat/cdpr6/cables/c1/s07"])[0]
+            + segment_ends(tf["/meshcat/cdpr6/cables/c1/s07"])[1]
+        )
         a, b = robot.route_points(q)[0]
         chord = a + (b - a) * np.dot(mid - a, b - a) / np.dot(b - a, b - a)
         assert chord[2] - mid[2] > 5.0
@@ -175,7 +182,9 @@ def test_arm8_scene_discs_joints_and_cables_through_the_holes() -> None:
         disc = tf["/meshcat/arm8/discs/j3_dist"]
         np.testing.assert_allclose(disc[:3, 3], robot.frame_position(q, "j3_dist"), atol=1e-12)
         normal = disc[:3, 1] / np.linalg.norm(disc[:3, 1])
-        np.testing.assert_allclose(normal, robot.frame_placement(q, "j3_dist").rotation[:, 0], atol=1e-9)
+        np.testing.assert_allclose(
+            normal, robot.frame_placement(q, "j3_dist").rotation[:, 0], atol=1e-9
+        )
 
 
 def test_animation_tracks_follow_the_trajectory() -> None:
@@ -228,7 +237,9 @@ def test_static_html_round_trip_and_camera_nodes() -> None:
         matrix = np.array(root["matrix"]).reshape(4, 4).T
         assert viewer.camera is not None
         # the scene root maps the camera target to the origin (meshcat orbits the origin)
-        np.testing.assert_allclose(matrix @ np.append(viewer.camera.target, 1.0), [0, 0, 0, 1], atol=1e-5)
+        np.testing.assert_allclose(
+            matrix @ np.append(viewer.camera.target, 1.0), [0, 0, 0, 1], atol=1e-5
+        )
         props = {
             c["property"]: c["value"]
             for c in cmds

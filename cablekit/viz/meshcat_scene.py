@@ -577,9 +577,10 @@ class MeshcatViewer(Viewer):
         modules = sorted(
             {int(f[1:].split("_")[0]) for f in names if f.startswith("j") and f.endswith("_prox")}
         )
-        hole = np.linalg.norm(
-            (np.linalg.inv(kin.frame("j1_prox")[0]) @ kin.frame("j1_prox_h00")[0])[:3, 3]
-        ) if "j1_prox_h00" in names else 0.018  # fmt: skip
+        hole = 0.018  # [m], the spec's hole radius when the hole frames are missing
+        if "j1_prox_h00" in names:
+            local = np.linalg.inv(kin.frame("j1_prox")[0]) @ kin.frame("j1_prox_h00")[0]
+            hole = float(np.linalg.norm(local[:3, 3]))
         disc_radius = 1.35 * hole
         disc_thickness = 0.15 * hole
         to_x = _rot("z", -math.pi / 2)  # cylinder axis (y) along the frame's x

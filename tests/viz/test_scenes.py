@@ -140,7 +140,7 @@ def test_cdpr6_scene_frustum_anchors_and_sagging_catenaries() -> None:
             np.testing.assert_allclose(ends[-1][1], robot.route_points(q)[c][-1], atol=1e-3)
         # cable 1 (a few kN over ~250 m) sags metres below its chord
         mid = 0.5 * (
-            segment_ends(tf[f"/meshcat/cdpr6/cables/c1/s07"])[0]
+            segment_ends(tf["/meshcat/cdpr6/cables/c1/s07"])[0]
             + segment_ends(tf["/meshcat/cdpr6/cables/c1/s07"])[1]
         )
         a, b = robot.route_points(q)[0]

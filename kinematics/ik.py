@@ -7,13 +7,16 @@ limits are on) and, in the null space of that primary task, pulls the
 two phases:
 
 1. *reach*: the tool task is soft (weighted least squares, damped by a small
-   regularization), which is well posed at the straight arm, where the tool
-   Jacobian loses rank (no motion along the arm's axis, no roll) and a hard
-   task fails ("QR decomposition failed");
-2. *refine*: once the tool is within ``switch_tolerance`` of the target and
-   its Jacobian has full rank, the tool task becomes hard (an equality of the
-   QP; ``Priority.SCALED`` makes it scaled) and the secondary tasks move the
-   arm in its null space until the step vanishes.
+   regularization) and the elbow pulls with a hundredth of its weight; this
+   is well posed at the straight arm, where the tool Jacobian loses rank (no
+   motion along the arm's axis, no roll) and a hard task fails ("QR
+   decomposition failed");
+2. *refine*: once the tool is within ``switch_tolerance`` of the target, the
+   tool task becomes hard (an equality of the QP; ``Priority.SCALED`` makes
+   it scaled) and the secondary tasks move the arm in its null space until
+   the step vanishes. The step's regularization adapts (Levenberg-Marquardt
+   style). Where placo cannot solve the hard task (a singular Jacobian, or a
+   conflict with the joint limits) that iteration is a tool-only soft step.
 
 :func:`solve_ik_gradient_projection` is the seed's eq. (54),
 ``dq = J^+ e + k_p (I - J^+ J) grad H``, with the distance objective
@@ -50,7 +53,7 @@ FloatArray = NDArray[np.float64]
 ACTIVE_LIMIT_TOLERANCE = 1e-6
 #: Configurations beyond a limit by more than this are rejected [rad].
 LIMIT_TOLERANCE = 1e-9
-#: Smallest singular value ratio of the tool Jacobian for a hard task [-].
+#: Relative singular-value cut-off of the baseline's pseudo-inverse [-].
 RANK_TOLERANCE = 1e-9
 #: Regularization weight of the reach phase [cost] / [rad^2].
 REACH_DAMPING = 1e-4
@@ -161,8 +164,8 @@ def _point(value: ArrayLike | None, what: str) -> FloatArray | None:
 
 def pose_error(robot: CableRobot, q: FloatArray, target: pin.SE3, frame: str) -> FloatArray:
     """Tool error ``[p* - p, log3(R* R^T)]`` in world-aligned axes ``(6,)`` [m, rad]."""
-    pin.framesForwardKinematics(robot.model, robot.data, q)
-    cur = robot.data.oMf[robot.frame_id(frame)]
+    pin.forwardKinematics(robot.model, robot.data, q)
+    cur = pin.updateFramePlacement(robot.model, robot.data, robot.frame_id(frame))
     return np.concatenate(
         [target.translation - cur.translation, pin.log3(target.rotation @ cur.rotation.T)]
     )
@@ -262,17 +265,13 @@ def _secondary_cost(
 ) -> float:
     cost = 0.0
     if elbow is not None:
-        pin.framesForwardKinematics(robot.model, robot.data, q)
-        d = robot.data.oMf[robot.frame_id(elbow_frame)].translation - elbow
+        pin.forwardKinematics(robot.model, robot.data, q)
+        fid = robot.frame_id(elbow_frame)
+        d = pin.updateFramePlacement(robot.model, robot.data, fid).translation - elbow
         cost += elbow_weight * float(d @ d)
     if posture is not None:
         cost += posture_weight * float((q - posture) @ (q - posture))
     return cost
-
-
-def _full_rank(jac: FloatArray) -> bool:
-    s = np.linalg.svd(jac, compute_uv=False)
-    return bool(s[-1] > RANK_TOLERANCE * s[0])
 
 
 def solve_ik(
@@ -353,9 +352,9 @@ def solve_ik(
     reason = f"no convergence in {max_iterations} iterations"
     converged = False
     it = 0
+    err = pose_error(robot, q, goal, frame)
+    pe, oe = float(np.linalg.norm(err[:3])), float(np.linalg.norm(err[3:]))
     for it in range(1, max_iterations + 1):
-        err = pose_error(robot, q, goal, frame)
-        pe, oe = float(np.linalg.norm(err[:3])), float(np.linalg.norm(err[3:]))
         if not refine and pe < switch_tolerance and oe < switch_tolerance:
             refine = True
             stalls = 0
@@ -366,16 +365,16 @@ def solve_ik(
         if refine:
             ik.regularization.configure("regularization", "soft", lam)
         hard = refine and prio is not Priority.SOFT
-        recover = hard and not _full_rank(robot.frame_jacobian(q, frame))
-        if not recover:
-            ik.tool.configure(frame, prio.value if hard else "soft", 1.0, 1.0)
-            try:
-                ik.solver.solve(True)
-            except RuntimeError:
-                recover = True
+        recover = False
+        ik.tool.configure(frame, prio.value if hard else "soft", 1.0, 1.0)
+        try:
+            ik.solver.solve(True)
+        except RuntimeError:
+            recover = True
         if recover:
-            # A singular tool Jacobian (a hard task fails on it) or a hard task
-            # that conflicts with the joint limits: a tool-only soft step.
+            # placo could not solve the hard task: a singular tool Jacobian ("QR
+            # decomposition failed") or a conflict with the joint limits
+            # ("infeasible QP"). Take a tool-only soft step instead.
             ik.set_q(q)
             ik.tool.configure(frame, "soft", 1.0, 1.0)
             ik.elbow.configure(elbow_frame, "soft", 0.0)

@@ -1,0 +1,102 @@
+"""Static equilibrium on elastic cables and the hanging-weight test against k_z."""
+
+import numpy as np
+import pytest
+
+import cablekit
+from cablekit.control import balancing_tensions, stiffness, weight_test
+from cablekit.control.statics import cable_springs, solve_equilibrium
+from cablekit.errors import ConfigurationError, StiffnessError
+
+
+@pytest.fixture(scope="module")
+def arm():
+    return cablekit.load_robot("arm8")
+
+
+def residual(robot, q, tensions, wrench):
+    jl = robot.cable_jacobian(q)
+    jp = robot.frame_jacobian(q, "tool")
+    return jl.T @ tensions + robot.generalized_gravity(q) - jp.T @ wrench
+
+
+def test_springs_carry_the_reference_tensions(arm):
+    q = np.full(arm.nq, 0.1)
+    t = balancing_tensions(arm, q).tensions[0]
+    springs = cable_springs(arm, q, t)
+    assert np.allclose(springs.tensions(arm, q), t, rtol=0, atol=1e-9)
+    expected_k = 2.8e4 / (0.5 + arm.cable_lengths(q))
+    assert np.allclose(springs.stiffness, expected_k)
+
+
+def test_unloaded_arm_stays_put(arm):
+    q = np.full(arm.nq, 0.1)
+    t = balancing_tensions(arm, q).tensions[0]
+    eq = solve_equilibrium(arm, cable_springs(arm, q, t), q)
+    assert eq.converged
+    assert np.abs(eq.q - q).max() < 1e-12
+
+
+@pytest.mark.parametrize("q", [np.zeros(8), np.full(8, 0.1), np.linspace(-0.2, 0.3, 8)])
+def test_small_weight_matches_analytic_k_z(arm, q):
+    """The seed's experiment with 10 g: k = m g / sag within 2 % of 1 / C[2, 2]."""
+    w = weight_test(arm, q, 0.01)
+    assert w.converged
+    assert w.sag > 0
+    assert abs(w.k_measured / w.k_z - 1.0) < 0.02
+    # and much closer: the load is small, so the response is linear
+    assert abs(w.k_measured / w.k_z - 1.0) < 1e-3
+
+
+def test_loaded_equilibrium_balances_every_force(arm):
+    """Independent check of the Newton result with the robot's public kinematics."""
+    q = np.full(arm.nq, 0.1)
+    t = balancing_tensions(arm, q).tensions[0]
+    springs = cable_springs(arm, q, t)
+    load = np.array([0.0, 0.0, -0.2 * arm.gravity, 0.0, 0.0, 0.0])
+    eq = solve_equilibrium(arm, springs, q, load)
+    assert eq.converged
+    t_eq = springs.stiffness * (springs.l_drive + arm.cable_lengths(eq.q) - springs.rest_length)
+    assert np.allclose(eq.tensions, t_eq)
+    assert np.abs(residual(arm, eq.q, t_eq, load)).max() < 1e-10
+
+
+def test_sag_is_linear_for_small_loads(arm):
+    a = weight_test(arm, np.zeros(arm.nq), 0.01)
+    b = weight_test(arm, np.zeros(arm.nq), 0.02)
+    assert b.sag / a.sag == pytest.approx(2.0, rel=1e-3)
+
+
+def test_seed_experiment_numbers(arm):
+    """100 g on the horizontal arm: cablekit's k is 438.6 N/m (seed: 526.3 measured)."""
+    w = weight_test(arm, np.zeros(arm.nq), 0.1)
+    assert w.converged
+    assert w.k_measured == pytest.approx(438.6, rel=1e-3)
+    assert w.sag == pytest.approx(0.1 * 9.81 / 438.6, rel=1e-3)
+    s = stiffness(arm, np.zeros(arm.nq), w.tensions)
+    assert w.k_z == pytest.approx(s.k_z, rel=1e-3)
+
+
+def test_pretension_softens_this_model(arm):
+    """With EA independent of tension, the tension term of eq. 43 is destabilising."""
+    low = weight_test(arm, np.zeros(arm.nq), 0.1, t_min=20.0)
+    high = weight_test(arm, np.zeros(arm.nq), 0.1, t_min=100.0)
+    assert high.sag > low.sag
+
+
+def test_heavy_load_reports_slack_cable(arm):
+    q = np.full(arm.nq, 0.1)
+    t = balancing_tensions(arm, q).tensions[0]
+    load = np.array([0.0, 0.0, -50.0 * arm.gravity, 0.0, 0.0, 0.0])
+    eq = solve_equilibrium(arm, cable_springs(arm, q, t), q, load)
+    assert not eq.converged
+    assert "slack" in eq.reason or "no convergence" in eq.reason
+
+
+def test_bad_input(arm):
+    with pytest.raises(StiffnessError, match="mass must be finite and >= 0"):
+        weight_test(arm, np.zeros(8), -0.1)
+    with pytest.raises(StiffnessError, match="tensions must be 12 finite values >= 0"):
+        cable_springs(arm, np.zeros(8), np.full(3, 20.0))
+    with pytest.raises(ConfigurationError, match="outside its limits"):
+        weight_test(arm, np.full(8, 0.7), 0.01)

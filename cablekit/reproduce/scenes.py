@@ -1,6 +1,7 @@
 """Study ``scenes``: meshcat scenes of every robot, written as ``scene_*.html``.
 
 - ``scene_cdpr6.html``: cdpr6 at the start of seed 000's circle, catenary cables;
+- ``scene_cdpr6_platform.html``: the same, framed on the platform (its frustum);
 - ``scene_cdpr6_circle.html``: cdpr6 along the whole circle (sagging cables animated);
 - ``scene_cogiro8.html``: cogiro8 at rest;
 - ``scene_arm8.html`` / ``scene_arm8_stiffness.html``: the arm, and the arm stepping
@@ -50,8 +51,12 @@ def run(out: Path, plots: bool = True) -> str:
     lines = []
     circle = seed_circle(61)
     cdpr = load_robot("cdpr6")
+    close_up = platform_scene(cdpr, circle.q[0], title="cdpr6 platform close-up (frustum, t = 0)")
+    centre = circle.q[0, :3]
+    close_up.frame(azimuth=-60.0, elevation=20.0, around=[centre - 12.0, centre + 12.0])
     scenes = {
         "scene_cdpr6.html": platform_scene(cdpr, circle.q[0], title="cdpr6 at t = 0 of the circle"),
+        "scene_cdpr6_platform.html": close_up,
         "scene_cdpr6_circle.html": platform_scene(
             cdpr, trajectory=circle, speed=4.0, title="cdpr6 along the seed circle (x4)"
         ),

@@ -364,12 +364,29 @@ class MeshcatViewer(Viewer):
         self._points[model.name or path.stem] = [np.vstack([pts - pad, pts + pad])]
         self.frame()
 
-    def frame(self, *, azimuth: float = -60.0, elevation: float = 25.0) -> None:
-        """Fit the camera to everything drawn so far; see :func:`fit_camera`."""
+    def frame(
+        self,
+        *,
+        azimuth: float = -60.0,
+        elevation: float = 25.0,
+        around: ArrayLike | None = None,
+    ) -> None:
+        """Fit the camera to everything drawn so far; see :func:`fit_camera`.
+
+        Args:
+            azimuth: Camera bearing about world z [deg].
+            elevation: Camera height angle [deg].
+            around: ``(k, 3)`` points to frame instead [m] (a close-up); the far
+                plane still reaches everything drawn.
+        """
         if not self._points:
             raise ViewerError("nothing drawn yet: call show, animate or show_urdf first")
         pts = np.vstack([p.reshape(-1, 3) for group in self._points.values() for p in group])
-        cam = fit_camera(pts, azimuth=azimuth, elevation=elevation)
+        focus = pts if around is None else np.asarray(around, dtype=float).reshape(-1, 3)
+        cam = fit_camera(focus, azimuth=azimuth, elevation=elevation)
+        if around is not None:
+            reach = float(np.linalg.norm(pts - cam.position, axis=1).max())
+            cam = cam._replace(far=max(cam.far, 1.5 * reach))
         self.camera = cam
         root = _Z_UP.copy()
         root[:3, 3] = _Z_UP[:3, :3] @ -cam.target
@@ -541,11 +558,11 @@ class MeshcatViewer(Viewer):
         attach = [f for f in robot.frame_names if f.startswith("attach_")]
         inv = np.linalg.inv(platform[0])
         local = np.array([(inv @ kin.frame(f)[0])[:3, 3] for f in attach]).reshape(-1, 3)
+        span = float(np.ptp(local, axis=0).max()) if len(local) > 1 else size
+        knob = min(size / 2, 0.06 * span)
         for f in attach:
             parts.append(
-                _fixed(
-                    f"attachments/{f}", mg.Sphere(size / 2), _JOINT, _translations(kin.position(f))
-                )
+                _fixed(f"attachments/{f}", mg.Sphere(knob), _JOINT, _translations(kin.position(f)))
             )
         frustum = _frustum(local)
         if frustum is not None:

@@ -78,8 +78,14 @@ class Viewer(abc.ABC):
         """Draw any URDF with its meshes at ``q`` (default: the neutral configuration)."""
 
     @abc.abstractmethod
-    def frame(self, *, azimuth: float = -60.0, elevation: float = 25.0) -> None:
-        """Point the camera so everything drawn fills the view from this bearing [deg]."""
+    def frame(
+        self,
+        *,
+        azimuth: float = -60.0,
+        elevation: float = 25.0,
+        around: ArrayLike | None = None,
+    ) -> None:
+        """Point the camera so everything drawn (or the points ``around``) fills the view."""
 
     @abc.abstractmethod
     def static_html(self) -> str:

@@ -106,3 +106,36 @@ def test_reproduce_writes_a_report_with_no_broken_links(tmp_path: Path, capsys) 
     assert all((tmp_path / link).is_file() for link in links), links
     scenes = sorted(p.name for p in tmp_path.glob("scene_*.html"))
     assert len(read_embedded(page)) == len(scenes) >= 6
+
+
+def test_serve_keeps_a_live_server_until_interrupted(tmp_path: Path) -> None:
+    import signal
+    import subprocess
+    import sys
+    import urllib.error
+    import urllib.request
+
+    out = tmp_path / "live.html"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "cablekit", "view", "arm", "--html", str(out), "--serve"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        url = ""
+        assert proc.stdout is not None
+        for line in proc.stdout:
+            if line.startswith("live scene at "):
+                url = line.split()[3]
+                break
+        assert url.startswith("http://127.0.0.1:"), url
+        with urllib.request.urlopen(url, timeout=10) as response:
+            assert b"MeshCat" in response.read()
+        assert out.is_file()
+    finally:
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=30)
+    assert proc.returncode == 0, err
+    with pytest.raises(urllib.error.URLError):
+        urllib.request.urlopen(url, timeout=5)

@@ -26,6 +26,7 @@ Both return an :class:`IKResult`.
 
 from __future__ import annotations
 
+import math
 import time
 from enum import Enum
 from typing import NamedTuple
@@ -227,6 +228,7 @@ class _PlacoIK:
         self.posture = self.solver.add_joints_task()
         self.regularization = self.solver.add_regularization_task(1.0)
         self.names = robot.joint_names
+        self.offsets = np.array([self.wrapper.get_joint_offset(n) for n in self.names])
 
     def set_q(self, q: FloatArray) -> None:
         for name, value in zip(self.names, q):
@@ -234,7 +236,7 @@ class _PlacoIK:
         self.wrapper.update_kinematics()
 
     def get_q(self) -> FloatArray:
-        return np.array([self.wrapper.get_joint(n) for n in self.names])
+        return np.array(self.wrapper.state.q[self.offsets])
 
 
 _PLACO: dict[tuple[int, str, str], tuple[CableRobot, _PlacoIK]] = {}
@@ -254,24 +256,36 @@ def _start(robot: CableRobot, q0: ArrayLike | None) -> FloatArray:
     return check_joint_limits(robot, q, "q0")[0].copy()
 
 
-def _secondary_cost(
-    robot: CableRobot,
-    q: FloatArray,
-    elbow: FloatArray | None,
-    elbow_weight: float,
-    posture: FloatArray | None,
-    posture_weight: float,
-    elbow_frame: str,
-) -> float:
-    cost = 0.0
-    if elbow is not None:
-        pin.forwardKinematics(robot.model, robot.data, q)
-        fid = robot.frame_id(elbow_frame)
-        d = pin.updateFramePlacement(robot.model, robot.data, fid).translation - elbow
-        cost += elbow_weight * float(d @ d)
-    if posture is not None:
-        cost += posture_weight * float((q - posture) @ (q - posture))
-    return cost
+class _State:
+    """Tool errors and elbow distance at q from Pinocchio (two frames only)."""
+
+    def __init__(
+        self,
+        robot: CableRobot,
+        goal: pin.SE3,
+        frame: str,
+        elbow_frame: str,
+        elbow: FloatArray | None,
+        posture: FloatArray | None,
+    ) -> None:
+        self.model, self.data = robot.model, robot.data
+        self.fid = robot.frame_id(frame)
+        self.eid = robot.frame_id(elbow_frame)
+        self.goal_p = goal.translation.copy()
+        self.goal_r = goal.rotation.copy()
+        self.elbow = elbow
+
+    def errors(self, q: FloatArray) -> tuple[float, float, float]:
+        """Position error [m], orientation error [rad], squared elbow distance [m^2]."""
+        pin.forwardKinematics(self.model, self.data, q)
+        cur = pin.updateFramePlacement(self.model, self.data, self.fid)
+        dp = cur.translation - self.goal_p
+        pe = math.sqrt(float(dp @ dp))
+        oe = float(np.linalg.norm(pin.log3(self.goal_r @ cur.rotation.T)))
+        if self.elbow is None:
+            return pe, oe, 0.0
+        de = pin.updateFramePlacement(self.model, self.data, self.eid).translation - self.elbow
+        return pe, oe, float(de @ de)
 
 
 def solve_ik(
@@ -352,8 +366,9 @@ def solve_ik(
     reason = f"no convergence in {max_iterations} iterations"
     converged = False
     it = 0
-    err = pose_error(robot, q, goal, frame)
-    pe, oe = float(np.linalg.norm(err[:3])), float(np.linalg.norm(err[3:]))
+    state = _State(robot, goal, frame, elbow_frame, elbow_p, post)
+    pe, oe, _ = state.errors(q)
+    mode = "soft"
     for it in range(1, max_iterations + 1):
         if not refine and pe < switch_tolerance and oe < switch_tolerance:
             refine = True
@@ -364,19 +379,19 @@ def solve_ik(
                 ik.posture.configure("posture", "soft", float(posture_weight))
         if refine:
             ik.regularization.configure("regularization", "soft", lam)
-        hard = refine and prio is not Priority.SOFT
-        recover = False
-        ik.tool.configure(frame, prio.value if hard else "soft", 1.0, 1.0)
+        want = prio.value if refine and prio is not Priority.SOFT else "soft"
+        if want != mode:
+            ik.tool.configure(frame, want, 1.0, 1.0)
+            mode = want
         try:
             ik.solver.solve(True)
         except RuntimeError:
-            recover = True
-        if recover:
             # placo could not solve the hard task: a singular tool Jacobian ("QR
             # decomposition failed") or a conflict with the joint limits
             # ("infeasible QP"). Take a tool-only soft step instead.
             ik.set_q(q)
             ik.tool.configure(frame, "soft", 1.0, 1.0)
+            mode = "soft"
             ik.elbow.configure(elbow_frame, "soft", 0.0)
             ik.posture.configure("posture", "soft", 0.0)
             ik.regularization.configure("regularization", "soft", REACH_DAMPING)
@@ -389,14 +404,12 @@ def solve_ik(
         q_new = ik.get_q()
         step = float(np.abs(q_new - q).max())
         q = q_new
-        err = pose_error(robot, q, goal, frame)
-        pe, oe = float(np.linalg.norm(err[:3])), float(np.linalg.norm(err[3:]))
+        pe, oe, elbow_sq = state.errors(q)
         on_target = pe <= position_tolerance and oe <= orientation_tolerance
         if refine:
-            new_cost = _secondary_cost(
-                robot, q, elbow_p, elbow_weight, post, posture_weight, elbow_frame
-            )
-            new_cost += 1e6 * (pe**2 + oe**2)
+            new_cost = elbow_weight * elbow_sq + 1e6 * (pe**2 + oe**2)
+            if post is not None:
+                new_cost += posture_weight * float((q - post) @ (q - post))
             lam = min(lam * 10.0, MAX_DAMPING) if new_cost > cost else max(lam * 0.5, damping)
             cost = new_cost
         if step <= step_tolerance:
@@ -428,7 +441,7 @@ def solve_ik_gradient_projection(
     elbow: ArrayLike | None = None,
     posture: ArrayLike | None = None,
     q0: ArrayLike | None = None,
-    gain: float = 0.5,  # k_p [rad/m] for H = distance, [-] for the posture
+    gain: float = 4.0,  # k_p [rad/m] for H = distance, [-] for the posture
     max_step: float = 0.1,  # [rad]
     position_tolerance: float = 1e-9,  # [m]
     orientation_tolerance: float = 1e-9,  # [rad]
@@ -477,15 +490,14 @@ def solve_ik_gradient_projection(
     converged, reason, stalls, it = False, f"no convergence in {max_iterations} iterations", 0, 0
     for it in range(1, max_iterations + 1):
         pin.computeJointJacobians(model, data, q)
-        pin.updateFramePlacements(model, data)
-        cur = data.oMf[fid]
+        cur = pin.updateFramePlacement(model, data, fid)
         err = np.concatenate(
             [goal.translation - cur.translation, pin.log3(goal.rotation @ cur.rotation.T)]
         )
         jac = pin.getFrameJacobian(model, data, fid, lwa)
         grad = np.zeros(nv)
         if elbow_p is not None:
-            d = data.oMf[eid].translation - elbow_p
+            d = pin.updateFramePlacement(model, data, eid).translation - elbow_p
             dist = float(np.linalg.norm(d))
             if dist > 0:
                 je = pin.getFrameJacobian(model, data, eid, lwa)[:3]

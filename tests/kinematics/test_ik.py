@@ -151,7 +151,7 @@ def test_start_outside_the_limits(arm):
 
 def test_gradient_projection_baseline_same_interface(arm, solutions):
     c = control_points()[0]
-    base = solve_ik_gradient_projection(arm, PLANNING_TARGET, elbow=c)
+    base = solve_ik_gradient_projection(arm, PLANNING_TARGET, elbow=c, gain=0.5)
     assert isinstance(base, IKResult)
     assert base.converged and base.position_error <= 1e-9 and base.orientation_error <= 1e-9
     # N = 1: both methods find the same constrained minimum of the elbow distance.

@@ -259,3 +259,22 @@ def test_live_server_is_stopped_by_close() -> None:
         viewer.close()
     assert proc.poll() is not None
     viewer.close()  # idempotent
+
+
+def test_arm_stiffness_map_csv_gives_configurations_and_tensions(tmp_path) -> None:
+    from cablekit.viz.scenes import read_trajectory_csv
+
+    robot = cablekit.load_robot("arm8")
+    header = ["N", "cx", *[f"q{i}" for i in range(1, 9)], "k_z", *[f"t{i}" for i in range(1, 13)]]
+    rows = [
+        [str(n), "0.2", *[str(0.01 * n * i) for i in range(1, 9)], "5", *["20"] * 12]
+        for n in (1, 2, 3)
+    ]
+    path = tmp_path / "arm_stiffness_map.csv"
+    path.write_text("\n".join(",".join(r) for r in [header, *rows]) + "\n")
+    tr = read_trajectory_csv(path, robot)
+    np.testing.assert_allclose(tr.t, [0.0, 1.0, 2.0])
+    np.testing.assert_allclose(tr.q[2], 0.03 * np.arange(1, 9))
+    assert tr.tensions is not None and tr.tensions.shape == (3, 12)
+    with arm_scene(trajectory=tr, robot=robot) as viewer:
+        assert viewer.legend_html().count("20") >= 1

@@ -18,6 +18,7 @@ if (_root / "pyproject.toml").is_file() and (_root / "robots" / "__init__.py").i
     __path__.append(str(_root))
 
 from cablekit.errors import (  # noqa: E402  (after the __path__ set-up)
+    AdmittanceError,
     CablekitError,
     CablekitWarning,
     CableModelError,
@@ -30,6 +31,7 @@ from cablekit.errors import (  # noqa: E402  (after the __path__ set-up)
     HardwareError,
     HardwareTimeout,
     IKError,
+    SensorError,
     SpecError,
     StiffnessError,
     TensionBoundsError,
@@ -57,6 +59,8 @@ __all__ = [
     "GimbalLockError",
     "HardwareError",
     "HardwareTimeout",
+    "AdmittanceError",
+    "SensorError",
     "IKError",
     "SpecError",
     "StiffnessError",

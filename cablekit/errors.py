@@ -30,6 +30,8 @@ __all__ = [
     "CommandRangeError",
     "FrameDecodeError",
     "HardwareTimeout",
+    "AdmittanceError",
+    "SensorError",
 ]
 
 
@@ -230,3 +232,36 @@ class HardwareTimeout(HardwareError, TimeoutError):
         self.timeout = timeout
         names = ", ".join(str(m) for m in self.missing)
         super().__init__(f"no answer from {what} {names} within {timeout * 1e3:g} ms")
+
+
+class AdmittanceError(CablekitError, ValueError):
+    """An admittance parameter out of range (M <= 0, D or K < 0, dt <= 0, NaN) or a bad input.
+
+    Attributes:
+        name: The offending parameter.
+        value: Its value.
+        valid: The valid range, in words.
+    """
+
+    def __init__(self, name: str, value: object, valid: str) -> None:
+        self.name = name
+        self.value = value
+        self.valid = valid
+        super().__init__(f"admittance {name} = {value!r} is not valid; valid: {valid}")
+
+
+class SensorError(HardwareError, ValueError):
+    """A sensor reading that is corrupt (NaN, exception reply) or outside its valid range.
+
+    Attributes:
+        sensor: The sensor's name.
+        value: The offending reading (or ``None``).
+        valid: The valid range, in words.
+    """
+
+    def __init__(self, sensor: str, message: str, value: object = None, valid: str = "") -> None:
+        self.sensor = sensor
+        self.value = value
+        self.valid = valid
+        hint = f"; valid: {valid}" if valid else ""
+        super().__init__(f"sensor {sensor}: {message}{hint}")

@@ -1,5 +1,6 @@
 """Inverse dynamics, tension distribution, stiffness, admittance and simulation."""
 
+from cablekit.control.admittance import Admittance
 from cablekit.control.inverse_dynamics import (
     CableModelKind,
     InverseDynamicsResult,
@@ -11,6 +12,7 @@ from cablekit.control.stiffness_planning import maximize_stiffness, stiffness_ma
 from cablekit.control.tension_distribution import TensionDistributor, TensionResult
 
 __all__ = [
+    "Admittance",
     "CableModelKind",
     "InverseDynamicsResult",
     "TensionDistributor",

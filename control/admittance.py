@@ -1,0 +1,152 @@
+"""Admittance of the position-based impedance controller (seed 002 eqs. 24-30).
+
+The outer loop of the seed's impedance controller turns the cable-force
+error ``dF`` [N] into a position correction ``e`` [m] through the admittance
+
+    E(s) = dF(s) / (M s^2 + D s + K),
+
+discretised with the bilinear (Tustin) transform s = (2/T)(z - 1)/(z + 1)
+(the seed's eq. 25 prints ``(2z - 1)/(Tz + 1)``; its eqs. 26-28 are those of
+the correct transform):
+
+    e(n) = [T^2 (dF(n) + 2 dF(n-1) + dF(n-2)) - w2 e(n-1) - w3 e(n-2)] / w1,
+    w1 = 4M + 2DT + KT^2,  w2 = 2KT^2 - 8M,  w3 = KT^2 + 4M - 2DT.
+
+Tustin keeps the static gain: a constant error ``dF`` settles at
+``e = dF / K`` exactly (for K > 0). With K = 0 the admittance integrates the
+force error, so a position loop behind it holds the force without offset.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import scipy.signal
+from numpy.typing import ArrayLike, NDArray
+
+from cablekit.errors import AdmittanceError
+
+__all__ = ["Admittance"]
+
+FloatArray = NDArray[np.float64]
+Value = float | FloatArray
+
+
+def _check(name: str, value: float, positive: bool) -> float:
+    number = float(value)
+    if not math.isfinite(number) or (number <= 0 if positive else number < 0):
+        raise AdmittanceError(name, value, "finite and > 0" if positive else "finite and >= 0")
+    return number
+
+
+class Admittance:
+    """Discrete admittance ``dF -> e`` of seed 002 eqs. 24-29.
+
+    Args:
+        mass: Virtual mass M [kg] (> 0).
+        damping: Virtual damping D [N s/m] (>= 0).
+        stiffness: Virtual stiffness K [N/m] (>= 0; 0 integrates the force error).
+        dt: Sample period T [s] (> 0).
+
+    Raises:
+        AdmittanceError: A parameter that is NaN, infinite or out of its range.
+
+    Example:
+        >>> adm = Admittance(mass=1.0, damping=20.0, stiffness=100.0, dt=1e-3)
+        >>> e = [adm.step(1.0) for _ in range(5000)][-1]  # [m], -> 1 N / 100 N/m
+        >>> round(e, 6)
+        0.01
+    """
+
+    def __init__(self, mass: float, damping: float, stiffness: float, dt: float) -> None:
+        self.mass = _check("mass M [kg]", mass, positive=True)
+        self.damping = _check("damping D [N s/m]", damping, positive=False)
+        self.stiffness = _check("stiffness K [N/m]", stiffness, positive=False)
+        self.dt = _check("dt T [s]", dt, positive=True)
+        m, d, k, t = self.mass, self.damping, self.stiffness, self.dt
+        self.w1 = 4.0 * m + 2.0 * d * t + k * t * t
+        self.w2 = 2.0 * k * t * t - 8.0 * m
+        self.w3 = k * t * t + 4.0 * m - 2.0 * d * t
+        self._t2 = t * t
+        self.reset()
+
+    @property
+    def coefficients(self) -> tuple[FloatArray, FloatArray]:
+        """Transfer function ``H(z) = (b0 + b1 z^-1 + b2 z^-2)/(a0 + ...)`` as ``(b, a)``."""
+        b = self._t2 * np.array([1.0, 2.0, 1.0])
+        return b, np.array([self.w1, self.w2, self.w3])
+
+    @property
+    def static_gain(self) -> float:
+        """Steady-state displacement per unit force error [m/N] (``inf`` when K = 0)."""
+        return math.inf if self.stiffness == 0.0 else 1.0 / self.stiffness
+
+    def reset(self) -> None:
+        """Forget the past inputs and outputs (start from rest)."""
+        self._f1: Value = 0.0
+        self._f2: Value = 0.0
+        self._e1: Value = 0.0
+        self._e2: Value = 0.0
+        self._shape: tuple[int, ...] | None = None
+
+    def _check_shape(self, shape: tuple[int, ...]) -> None:
+        if self._shape is None:
+            self._shape = shape
+        elif shape != self._shape:
+            raise AdmittanceError(
+                "force_error shape", shape, f"{self._shape} (the shape since the last reset())"
+            )
+
+    def step(self, force_error: float | ArrayLike) -> Value:
+        """Advance one sample: force error dF(n) [N] -> displacement e(n) [m].
+
+        ``force_error`` is a number or an array (one channel per element, e.g.
+        one per cable); its shape must stay the same until :meth:`reset`.
+        """
+        if isinstance(force_error, float | int) and not isinstance(force_error, bool):
+            f: Value = float(force_error)
+            self._check_shape(())
+        else:
+            f = np.array(force_error, dtype=float)
+            self._check_shape(f.shape)
+            if f.ndim == 0:
+                f = float(f)
+        drive = self._t2 * (f + 2.0 * self._f1 + self._f2)
+        e = (drive - self.w2 * self._e1 - self.w3 * self._e2) / self.w1
+        self._f2, self._f1 = self._f1, f
+        self._e2, self._e1 = self._e1, e
+        return e
+
+    def filter(self, force_errors: ArrayLike) -> FloatArray:
+        """Run a batch of samples: ``(n, ...)`` force errors [N] -> ``(n, ...)`` displacements [m].
+
+        The leading axis is time; trailing axes are independent channels. The
+        filter continues from the current state and leaves it where
+        :meth:`step` called ``n`` times would.
+        """
+        f = np.asarray(force_errors, dtype=float)
+        if f.ndim == 0:
+            raise AdmittanceError("force_errors shape", f.shape, "(n, ...) with a time axis first")
+        self._check_shape(f.shape[1:])
+        if f.shape[0] == 0:
+            return f.copy()
+        b, a = self.coefficients
+        shape = f.shape[1:]
+        past_e = np.stack([np.broadcast_to(self._e1, shape), np.broadcast_to(self._e2, shape)])
+        past_f = np.stack([np.broadcast_to(self._f1, shape), np.broadcast_to(self._f2, shape)])
+        zi = np.empty((2, *shape))
+        for index in np.ndindex(shape):
+            zi[(slice(None), *index)] = scipy.signal.lfiltic(
+                b, a, past_e[(slice(None), *index)], past_f[(slice(None), *index)]
+            )
+        e, _ = scipy.signal.lfilter(b, a, f, axis=0, zi=zi)
+        f_all = np.concatenate([past_f[::-1], f])  # dF(n-2), dF(n-1), dF(0), ...
+        e_all = np.concatenate([past_e[::-1], e])
+        self._f2, self._f1 = self._as_state(f_all[-2]), self._as_state(f_all[-1])
+        self._e2, self._e1 = self._as_state(e_all[-2]), self._as_state(e_all[-1])
+        return np.asarray(e, dtype=float)
+
+    @staticmethod
+    def _as_state(value: FloatArray) -> Value:
+        return float(value) if value.ndim == 0 else value.copy()

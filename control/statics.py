@@ -75,8 +75,9 @@ class Equilibrium(NamedTuple):
         tool_position: Tool origin ``(3,)`` [m].
         residual: ||r(q)|| [N m].
         iterations: Newton iterations.
-        converged: True when ||r|| <= tolerance and no cable is slack.
+        converged: True when ||r|| <= tolerance.
         reason: ``""`` or why not.
+        slack: Names of the cables that went slack (they carry no tension).
     """
 
     q: FloatArray
@@ -86,6 +87,7 @@ class Equilibrium(NamedTuple):
     iterations: int
     converged: bool
     reason: str
+    slack: tuple[str, ...]
 
 
 class WeightTest(NamedTuple):
@@ -101,6 +103,7 @@ class WeightTest(NamedTuple):
         k_z: Analytic 1 / C[2, 2] at ``q_ref`` with the reference tensions [N/m].
         tensions: Reference (gravity-balancing) tensions ``(m,)`` [N].
         converged: Whether the loaded equilibrium converged.
+        slack: Cables that went slack under the load (k_z then no longer applies).
     """
 
     mass: float
@@ -112,6 +115,7 @@ class WeightTest(NamedTuple):
     k_z: float
     tensions: FloatArray
     converged: bool
+    slack: tuple[str, ...]
 
 
 def cable_springs(robot: CableRobot, q_ref: ArrayLike, tensions: ArrayLike) -> CableSprings:
@@ -145,8 +149,9 @@ def solve_equilibrium(
         max_iterations: Newton iteration budget.
 
     Returns:
-        An :class:`Equilibrium`; ``converged`` is False (with a reason) when the
-        residual does not vanish or a cable goes slack.
+        An :class:`Equilibrium`; a cable that goes slack carries no tension
+        (listed in ``slack``); ``converged`` is False (with a reason) when the
+        residual does not vanish.
     """
     q = check_joint_limits(robot, q0, "q0")[0].copy()
     f = np.zeros(6) if wrench is None else np.asarray(wrench, dtype=float)
@@ -156,25 +161,42 @@ def solve_equilibrium(
     t = springs.tensions(robot, q)
     res = static_residual(robot, q, np.maximum(t, 0.0), f)
     for it in range(1, max_iterations + 1):
-        if (t < 0).any():
-            i = int(np.argmin(t))
-            reason = f"cable {robot.cable_names[i]!r} went slack ({t[i]:.3g} N)"
+        # A slack cable (spring shorter than its rest length) carries nothing.
+        taut = t > 0.0
+        k_theta, _ = joint_stiffness(
+            robot, q, np.where(taut, t, 0.0), f, np.where(taut, springs.stiffness, 0.0)
+        )
+        try:
+            dq = np.linalg.solve(k_theta, res)
+        except np.linalg.LinAlgError:
+            reason = "the joint stiffness is singular: too many cables went slack"
             break
-        k_theta, _ = joint_stiffness(robot, q, t, f, springs.stiffness)
-        q = q - np.linalg.solve(k_theta, res)
-        t = springs.tensions(robot, q)
-        res = static_residual(robot, q, np.maximum(t, 0.0), f)
-        if float(np.linalg.norm(res)) <= RESIDUAL_TOLERANCE and (t >= 0).all():
+        # Backtracking on ||r||: the residual has kinks where cables go slack.
+        norm0 = float(np.linalg.norm(res))
+        for _ in range(30):
+            q_try = q - dq
+            t_try = springs.tensions(robot, q_try)
+            res_try = static_residual(robot, q_try, np.maximum(t_try, 0.0), f)
+            if float(np.linalg.norm(res_try)) < norm0 or norm0 <= RESIDUAL_TOLERANCE:
+                break
+            dq = 0.5 * dq
+        q, t, res = q_try, t_try, res_try
+        if not np.isfinite(res).all() or np.abs(q).max() > np.pi:
+            reason = "Newton diverged: the load is beyond what the held cables can carry"
+            break
+        if float(np.linalg.norm(res)) <= RESIDUAL_TOLERANCE:
             converged, reason = True, ""
             break
+    slack = tuple(n for n, ti in zip(robot.cable_names, t) if ti <= 0.0)
     return Equilibrium(
         q=q,
-        tensions=t,
+        tensions=np.maximum(t, 0.0),
         tool_position=robot.frame_position(q, "tool"),
         residual=float(np.linalg.norm(res)),
         iterations=it,
         converged=converged,
         reason=reason,
+        slack=slack,
     )
 
 
@@ -222,4 +244,5 @@ def weight_test(
         k_z=k.k_z,
         tensions=t_ref,
         converged=eq.converged,
+        slack=eq.slack,
     )

@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from cablekit.control.statics import WeightTest, weight_test
+from cablekit.control.stiffness import balancing_tensions
 from cablekit.control.stiffness_planning import (
     PLANNING_TARGET,
     StiffnessMap,
@@ -84,16 +85,32 @@ def _write_move(path: Path, move: ArmMove) -> None:
         np.savetxt(fh, data, delimiter=",", fmt="%.9g")
 
 
-def _weight_tests(robot: CableRobot, q_best: np.ndarray, q_max: np.ndarray) -> list[tuple]:
+def max_pretension(robot: CableRobot, q: np.ndarray, upper: float = 20.0) -> float:
+    """Largest minimum tension [N] (<= ``upper``) at which tensions balance gravity at q."""
+    lo, hi = float(robot.tension_bounds[0].max()), float(upper)
+    if balancing_tensions(robot, q, t_min=hi).feasible[0]:
+        return hi
+    for _ in range(10):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if balancing_tensions(robot, q, t_min=mid).feasible[0] else (lo, mid)
+    return lo
+
+
+def _weight_tests(
+    robot: CableRobot, q_best: np.ndarray, q_max: np.ndarray
+) -> list[tuple[str, float, WeightTest]]:
     zero = np.zeros(robot.nq)
+    # Bent this far, no tensions >= 20 N (and <= 800 N) balance gravity: use the
+    # largest minimum tension that does.
+    t_best, t_max = max_pretension(robot, q_best), max_pretension(robot, q_max)
     cases = [
-        ("horizontal, 20 N min", zero, SMALL_MASS, 20.0),
-        ("horizontal, 20 N min", zero, MASS, 20.0),
-        (f"horizontal, {HIGH_PRETENSION:g} N min", zero, MASS, HIGH_PRETENSION),
-        # Bent this far, no tensions >= 20 N (and <= 800 N) balance gravity: the
-        # spec's minimum (1 N) is used there.
-        ("best map sample, 1 N min", q_best, MASS, robot.tension_bounds[0].max()),
-        ("null-space maximum, 1 N min", q_max, MASS, robot.tension_bounds[0].max()),
+        ("horizontal", zero, SMALL_MASS, 20.0),
+        ("horizontal", zero, MASS, 20.0),
+        ("horizontal", zero, MASS, HIGH_PRETENSION),
+        ("best map sample", q_best, SMALL_MASS, t_best),
+        ("best map sample", q_best, MASS, t_best),
+        ("null-space maximum", q_max, SMALL_MASS, t_max),
+        ("null-space maximum", q_max, MASS, t_max),
     ]
     return [
         (name, t_min, weight_test(robot, q, mass, t_min=t_min)) for name, q, mass, t_min in cases
@@ -102,10 +119,21 @@ def _weight_tests(robot: CableRobot, q_best: np.ndarray, q_max: np.ndarray) -> l
 
 def _write_weight(path: Path, tests: list[tuple[str, float, WeightTest]]) -> None:
     rows = [
-        [name, w.mass, t_min, w.sag, w.k_measured, w.k_z, w.k_measured / w.k_z - 1.0, w.converged]
+        [
+            name,
+            w.mass,
+            t_min,
+            w.sag,
+            w.k_measured,
+            w.k_z,
+            w.k_measured / w.k_z - 1.0,
+            w.converged,
+            " ".join(w.slack),
+        ]
         for name, t_min, w in tests
     ]
     header = ["case", "mass", "t_min", "sag", "k_measured", "k_z", "rel_diff", "converged"]
+    header.append("slack")
     _write_csv(path, header, rows)
 
 
@@ -204,8 +232,9 @@ def _plots(
     files.append("arm_configurations.png")
 
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))
-    big = [(name, w) for name, _, w in tests if w.mass == MASS]
-    axes[0].barh([name for name, _ in big], [w.sag * 1e3 for _, w in big])
+    big = [(f"{name}, {t_min:.3g} N min", w) for name, t_min, w in tests if w.mass == MASS]
+    labels = [name if w.converged and not w.slack else name + " (slack)" for name, w in big]
+    axes[0].barh(labels, [w.sag * 1e3 for _, w in big])
     axes[0].axvline(SEED_SAG_BEFORE * 1e3, color="r", ls="--", label="seed: before (1.56 mm)")
     axes[0].axvline(SEED_SAG_AFTER * 1e3, color="g", ls="--", label="seed: after (0.46 mm)")
     axes[0].set_xlabel("tool sag under 100 g [mm]")
@@ -269,6 +298,21 @@ def run(out: Path, plots: bool = True) -> str:
     q_max = max(float(np.abs(r.q).max()) for r in smap.ik)
     limit = float(robot.model.upperPositionLimit.max())
     small, horiz, stiff_t = tests[0][2], tests[1][2], tests[2][2]
+
+    def bent(k: int) -> str:
+        name, t_min, lin = tests[k]
+        heavy = tests[k + 1][2]
+        state = (
+            f"100 g sag {heavy.sag * 1e3:.2f} mm"
+            if heavy.converged and not heavy.slack
+            else f"100 g: {len(heavy.slack)} cable(s) slack"
+            + ("" if heavy.converged else ", no equilibrium")
+        )
+        return (
+            f"    {name} ({t_min:.3g} N min, the most that balances gravity): 10 g k = "
+            f"{lin.k_measured:.1f} vs k_z = {lin.k_z:.1f} N/m; {state}"
+        )
+
     lines = [
         "arm8 variable-stiffness study (seed 002)",
         f"  IK (placo): {sum(r.converged for r in smap.ik)}/24 converged, max tool error "
@@ -285,8 +329,10 @@ def run(out: Path, plots: bool = True) -> str:
         f"100 g sag {horiz.sag * 1e3:.2f} mm (k = {horiz.k_measured:.1f} N/m)",
         f"    seed: K(3,3) analytic {SEED_KZ_ANALYTIC} vs measured {SEED_KZ_MEASURED} N/m; sag "
         f"{SEED_SAG_BEFORE * 1e3:.2f} mm before, {SEED_SAG_AFTER * 1e3:.2f} mm after stiffening",
-        f"    100 g: {HIGH_PRETENSION:g} N pretension {stiff_t.sag * 1e3:.2f} mm; best sample "
-        f"{tests[3][2].sag * 1e3:.2f} mm; null-space maximum {tests[4][2].sag * 1e3:.2f} mm",
+        f"    horizontal, {HIGH_PRETENSION:g} N min: 100 g sag {stiff_t.sag * 1e3:.2f} mm "
+        f"(k = {stiff_t.k_measured:.1f} N/m)",
+        bent(3),
+        bent(5),
         f"  cable space q = 0 -> best: {move.cables.t[-1]:.2f} s, limiting cable "
         f"{move.limiting_cable}, peak motor {np.abs(move.cables.motor_rpm).max():.0f} rpm",
         "  why the numbers differ from the seed: its hole coordinates (eqs. 3-8) are garbled",

@@ -90,7 +90,23 @@ def test_heavy_load_reports_slack_cable(arm):
     load = np.array([0.0, 0.0, -50.0 * arm.gravity, 0.0, 0.0, 0.0])
     eq = solve_equilibrium(arm, cable_springs(arm, q, t), q, load)
     assert not eq.converged
-    assert "slack" in eq.reason or "no convergence" in eq.reason
+    assert "beyond what the held cables can carry" in eq.reason
+    assert len(eq.slack) > 0
+
+
+def test_moderate_load_with_slack_cables_converges(arm):
+    """1 kg at q = 0.1 rad: some cables go slack and carry nothing; the rest hold."""
+    q = np.full(arm.nq, 0.1)
+    t = balancing_tensions(arm, q).tensions[0]
+    springs = cable_springs(arm, q, t)
+    load = np.array([0.0, 0.0, -1.0 * arm.gravity, 0.0, 0.0, 0.0])
+    eq = solve_equilibrium(arm, springs, q, load)
+    assert eq.converged and eq.slack
+    spring = springs.stiffness * (springs.l_drive + arm.cable_lengths(eq.q) - springs.rest_length)
+    assert np.allclose(eq.tensions, np.maximum(spring, 0.0))
+    for name in eq.slack:
+        assert eq.tensions[arm.cable_names.index(name)] == 0.0
+    assert np.abs(residual(arm, eq.q, eq.tensions, load)).max() < 1e-10
 
 
 def test_bad_input(arm):

@@ -117,7 +117,7 @@ def point_hessians(jv: FloatArray, jw: FloatArray) -> FloatArray:
     nv = jv.shape[-1]
     idx = np.arange(nv)
     lo, hi = np.minimum.outer(idx, idx), np.maximum.outer(idx, idx)
-    return np.cross(jw[:, :, lo], jv[:, :, hi], axis=1)
+    return np.asarray(np.cross(jw[:, :, lo], jv[:, :, hi], axis=1), dtype=np.float64)
 
 
 class _Routes:
@@ -301,7 +301,8 @@ def balancing_tensions(
         if t is not None:
             result.tensions[k] = t
             result.feasible[k] = True
-            result.residual[k] = np.linalg.norm(W[k] @ t - w[k]) / max(np.linalg.norm(w[k]), 1.0)
+            scale = max(float(np.linalg.norm(w[k])), 1.0)
+            result.residual[k] = float(np.linalg.norm(W[k] @ t - w[k])) / scale
             result.reason[k] = ""
     return result
 

@@ -135,6 +135,7 @@ def target_pose(robot: CableRobot, target: object, frame: str = "tool") -> pin.S
             ) from None
         if m.shape == (3,):
             rest = robot.frame_placement(robot.neutral(), frame)
+            assert isinstance(rest, pin.SE3)
             pos = m
             m = np.eye(4)
             m[:3, :3] = rest.rotation

@@ -53,7 +53,7 @@ MAX_STEPS = 30
 MOVE_DT = 5e-3
 
 
-def _write_csv(path: Path, header: list[str], rows: list[list[float | int | str]]) -> None:
+def _write_csv(path: Path, header: list[str], rows: list[list[object]]) -> None:
     with path.open("w", newline="") as fh:
         writer = csv.writer(fh)
         writer.writerow(header)
@@ -173,14 +173,15 @@ def _plots(
     fig, ax = plt.subplots(figsize=(7, 4))
     ax.plot(n, trace, "o-", label="trace K_t (cablekit)")
     ax.axhline(mx.stiffness.trace_Kt, ls="--", color="C0", label="null-space maximum")
+    ax.plot([SEED_MAX_N, SEED_MIN_N], [SEED_MAX, SEED_MIN], "r*", ms=10, label="seed: max / min")
     ax.set_xlabel("control point N")
     ax.set_ylabel("trace K_t [N/m]")
     ax2 = ax.twinx()
     ax2.plot(n, kz, "s-", color="C1", label="k_z")
     ax2.set_ylabel("k_z [N/m]")
     ax.set_title(f"arm8 stiffness per control point (best N = {smap.best + 1})")
-    fig.legend(loc="upper right")
-    fig.tight_layout()
+    fig.legend(loc="lower center", ncol=4, fontsize=8)
+    fig.tight_layout(rect=(0, 0.08, 1, 1))
     fig.savefig(out / "arm_stiffness_vs_N.png", dpi=110)
     plt.close(fig)
     files.append("arm_stiffness_vs_N.png")

@@ -1,0 +1,203 @@
+"""Tension sensors over Modbus RTU against a real pymodbus server on loopback.
+
+The server is pymodbus' own ``ModbusTcpServer`` with the RTU framer (RTU
+frames with CRC over a TCP socket on 127.0.0.1, a free port picked by the
+OS), run in a thread the fixture starts and stops.
+"""
+
+import asyncio
+import math
+import struct
+import threading
+from collections.abc import Iterator
+
+import pytest
+from pymodbus import FramerType
+from pymodbus.server import ModbusTcpServer
+from pymodbus.simulator import DataType as SimType
+from pymodbus.simulator import SimData, SimDevice
+
+from cablekit import HardwareTimeout, SensorError
+from cablekit.hardware.sensors import (
+    DataType,
+    ModbusTensionSensor,
+    RegisterKind,
+    RegisterMap,
+    WordOrder,
+    check_reading,
+)
+
+SIZE = 32  # registers the server holds, in each table
+
+
+class LoopbackServer:
+    """A pymodbus RTU server on 127.0.0.1 whose registers the test sets."""
+
+    def __init__(self, unit_id: int = 1) -> None:
+        self.holding = [0] * SIZE
+        self.input = [0] * SIZE
+        self.delay = 0.0  # [s] before answering
+        self.corrupt_crc = False
+        self.loop = asyncio.new_event_loop()
+        self._ready = threading.Event()
+        self._thread = threading.Thread(target=self._run, args=(unit_id,), name="modbus-test")
+        self._thread.start()
+        if not self._ready.wait(5.0):
+            raise RuntimeError("modbus test server did not start")
+        self.port = self.server.transport.sockets[0].getsockname()[1]
+
+    async def _action(self, function, start, address, count, registers, values) -> None:
+        registers[:SIZE] = self.holding if function == 3 else self.input
+        if self.delay:
+            await asyncio.sleep(self.delay)
+
+    def _trace(self, sending: bool, data: bytes) -> bytes:
+        if sending and self.corrupt_crc:
+            return data[:-1] + bytes([data[-1] ^ 0xFF])
+        return data
+
+    def _run(self, unit_id: int) -> None:
+        asyncio.set_event_loop(self.loop)
+
+        async def start() -> None:
+            device = SimDevice(
+                id=unit_id,
+                simdata=[SimData(0, count=SIZE, values=0, datatype=SimType.REGISTERS)],
+                action=self._action,
+            )
+            self.server = ModbusTcpServer(
+                device, framer=FramerType.RTU, address=("127.0.0.1", 0), trace_packet=self._trace
+            )
+            await self.server.serve_forever(background=True)
+            self._ready.set()
+
+        self.loop.run_until_complete(start())
+        self.loop.run_forever()
+
+    def stop(self) -> None:
+        asyncio.run_coroutine_threadsafe(self.server.shutdown(), self.loop).result(5.0)
+        self.loop.call_soon_threadsafe(self.loop.stop)
+        self._thread.join(5.0)
+        self.loop.close()
+
+
+@pytest.fixture
+def server() -> Iterator[LoopbackServer]:
+    srv = LoopbackServer()
+    yield srv
+    srv.stop()
+    assert not srv._thread.is_alive()
+
+
+@pytest.fixture
+def sensor(server: LoopbackServer) -> Iterator[ModbusTensionSensor]:
+    with ModbusTensionSensor.tcp("127.0.0.1", server.port, name="m1_c0", timeout=0.1) as s:
+        yield s
+
+
+def test_default_map_reads_int32_big_endian_centinewtons(server, sensor) -> None:
+    server.holding[0:2] = [0x0000, 0x0190]  # 400 counts * 0.01 N = 4 N
+    assert sensor.read() == pytest.approx(4.0)
+    server.holding[0:2] = list(struct.unpack(">2H", struct.pack(">i", -123)))
+    assert sensor.read() == pytest.approx(-1.23)
+    assert sensor.last == pytest.approx(-1.23)
+
+
+@pytest.mark.parametrize(
+    ("register_map", "words", "force"),
+    [
+        (RegisterMap(address=4, data_type=DataType.INT16, scale=0.1), [0xFFF6], -1.0),
+        (
+            RegisterMap(address=6, data_type="float32", word_order="little", scale=1.0),
+            list(struct.unpack(">2H", struct.pack(">f", 12.5)))[::-1],
+            12.5,
+        ),
+        (
+            RegisterMap(address=10, word_order=WordOrder.LITTLE, scale=0.001, offset=-2.0),
+            [0x86A0, 0x0001],  # 100000 counts, low word first
+            98.0,
+        ),
+        (RegisterMap(address=2, kind=RegisterKind.INPUT, scale=0.5), [0, 7], 3.5),
+    ],
+)
+def test_configurable_maps(server, register_map, words, force) -> None:
+    table = server.input if register_map.kind is RegisterKind.INPUT else server.holding
+    table[register_map.address : register_map.address + len(words)] = words
+    assert register_map.encode(force) == words
+    with ModbusTensionSensor.tcp("127.0.0.1", server.port, register_map, timeout=0.1) as sensor:
+        assert sensor.read() == pytest.approx(force)
+
+
+def test_out_of_range_reading_names_sensor_and_range(server, sensor) -> None:
+    server.holding[0:2] = RegisterMap().encode(1200.0)
+    with pytest.raises(
+        SensorError,
+        match=r"sensor 'm1_c0' \(unit 1\): reading 1200 N is out of range; valid: -50..1000 N",
+    ):
+        sensor.read()
+
+
+def test_nan_float_is_corrupt(server) -> None:
+    regs = RegisterMap(data_type=DataType.FLOAT32, scale=1.0)
+    server.holding[0:2] = [0x7FC0, 0x0000]  # quiet NaN
+    with ModbusTensionSensor.tcp("127.0.0.1", server.port, regs, name="s2", timeout=0.1) as sensor:
+        with pytest.raises(SensorError, match=r"sensor 's2' \(unit 1\): reading nan is corrupt"):
+            sensor.read()
+
+
+def test_exception_reply_for_a_wrong_address(server) -> None:
+    regs = RegisterMap(address=SIZE)  # beyond the server's registers
+    with ModbusTensionSensor.tcp("127.0.0.1", server.port, regs, timeout=0.1) as sensor:
+        with pytest.raises(
+            SensorError, match=r"exception reply \(code 2\) reading holding registers 32..33"
+        ):
+            sensor.read()
+
+
+def test_no_answer_is_a_timeout_naming_the_sensor(server, sensor) -> None:
+    server.delay = 0.3
+    with pytest.raises(
+        HardwareTimeout, match=r"no answer from tension sensor 'm1_c0' \(unit 1\) within 100 ms"
+    ):
+        sensor.read()
+
+
+def test_bad_crc_is_dropped_and_times_out(server, sensor) -> None:
+    server.holding[0:2] = [0, 400]
+    server.corrupt_crc = True
+    with pytest.raises(HardwareTimeout, match="m1_c0"):
+        sensor.read()
+    server.corrupt_crc = False
+    assert sensor.read() == pytest.approx(4.0)
+
+
+def test_closed_port_is_a_timeout() -> None:
+    srv = LoopbackServer()
+    port = srv.port
+    srv.stop()
+    with ModbusTensionSensor.tcp("127.0.0.1", port, name="gone", timeout=0.05) as sensor:
+        with pytest.raises(HardwareTimeout, match="'gone'"):
+            sensor.read()
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        (dict(count=1), r"count 1 registers does not fit INT32; valid: 2 \(or None\)"),
+        (dict(data_type="int64"), r"data_type 'int64'; valid: int16, int32, float32"),
+        (dict(unit_id=0), r"unit id 0; valid: 1..247"),
+        (dict(scale=0.0), r"scale 0.0 N/count; valid: finite, nonzero"),
+        (dict(address=65535), r"address 65535 is out of range; valid: 0..65534"),
+    ],
+)
+def test_register_map_validation(kwargs, message) -> None:
+    with pytest.raises(SensorError, match=message):
+        RegisterMap(**kwargs)
+
+
+def test_check_reading() -> None:
+    assert check_reading("x", 3.0, (0.0, 5.0)) == 3.0
+    with pytest.raises(SensorError, match=r"sensor x: reading -1 N is out of range; valid: 0..5 N"):
+        check_reading("x", -1.0, (0.0, 5.0))
+    with pytest.raises(SensorError, match="corrupt"):
+        check_reading("x", math.inf, (0.0, 5.0))

@@ -361,6 +361,21 @@ class TensionDistributor:
         if ok.any():
             lam[ok] = np.linalg.solve(M[ok], rhs[ok][..., None])[..., 0]
             t[ok] = fixed[ok] + np.einsum("nkm,nk->nm", Wd[ok], lam[ok])
+        singular = ~ok
+        if singular.any():
+            # Fewer free cables than wrench components (or a singular pose): the
+            # system may still be consistent; take the minimum-norm solution and
+            # keep it only where it balances the wrench.
+            pinv = np.linalg.pinv(M[singular], rcond=1.0 / MAX_CONDITION)
+            lam[singular] = np.einsum("nkj,nj->nk", pinv, rhs[singular])
+            t[singular] = fixed[singular] + np.einsum("nkm,nk->nm", Wd[singular], lam[singular])
+            err = np.linalg.norm(
+                np.einsum("nkm,nm->nk", Ws[singular], t[singular]) - ws[singular], axis=1
+            )
+            scale = np.maximum(np.linalg.norm(ws[singular], axis=1), 1.0)
+            consistent = err <= RESIDUAL_TOL * scale
+            ok[singular] = consistent
+            t[np.flatnonzero(singular)[~consistent]] = np.nan
         return t, lam, ok
 
     def _active_set(
@@ -401,25 +416,43 @@ class TensionDistributor:
     def _osqp(
         self, W: FloatArray, w: FloatArray, lo: FloatArray, hi: FloatArray
     ) -> FloatArray | None:
-        """One OSQP solve (persistent problem), polished exactly; None if it fails."""
+        """One OSQP solve (persistent problem), polished exactly; None if it fails.
+
+        The QP is posed in the null space of W, the usual form for cable
+        robots: with s = D^(1/2) t, the minimum-norm particular solution s0 and
+        an orthonormal null-space basis N of W D^(-1/2), every t = D^(-1/2)(s0 + N z)
+        balances the wrench and ||s||^2 = ||s0||^2 + ||z||^2, so OSQP solves
+        min ||z||^2 s.t. lo <= D^(-1/2)(s0 + N z) <= hi: identity Hessian,
+        orthonormal constraint columns, no equality rows (the direct form with
+        W t = w as rows is badly conditioned for small wrenches and stalls).
+        """
         k, m = W.shape
-        A = np.vstack([W, np.eye(m)])
-        lower, upper = np.concatenate([w, lo]), np.concatenate([w, hi])
-        if self._solver is None or self._shape != (k, m):
+        root = np.sqrt(self._d_inv)
+        u, sv, vt = np.linalg.svd(W * root)
+        rank = int((sv > sv[0] / MAX_CONDITION).sum()) if sv.size and sv[0] > 0 else 0
+        t0 = root * (vt[:rank].T @ ((u[:, :rank].T @ w) / sv[:rank]))
+        scale = max(float(np.linalg.norm(w)), 1.0)
+        if rank == m or np.linalg.norm(W @ t0 - w) > RESIDUAL_TOL * scale:
+            self.last_status = "no null space" if rank == m else "inconsistent wrench"
+            return None
+        A = vt[rank:].T * root[:, None]  # (m, m - rank)
+        lower, upper = lo - t0, hi - t0
+        dim = m - rank
+        if self._solver is None or self._shape != (m, dim):
             self._solver = osqp.OSQP()
             self._solver.setup(
-                sp.csc_matrix(2.0 * np.diag(self.weights)),
-                np.zeros(m),
+                sp.csc_matrix(2.0 * np.eye(dim)),
+                np.zeros(dim),
                 self._dense_csc(A),
                 lower,
                 upper,
                 verbose=False,
-                eps_abs=1e-8,
-                eps_rel=1e-8,
+                eps_abs=1e-9,
+                eps_rel=1e-9,
                 max_iter=20000,
                 polishing=True,
             )
-            self._shape = (k, m)
+            self._shape = (m, dim)
             self._last_x = self._last_y = None
         else:
             # column-major values of the dense pattern set up by _dense_csc
@@ -431,12 +464,28 @@ class TensionDistributor:
         if res.x is None or not np.isfinite(res.x).all():
             self._last_x = self._last_y = None
             return None
-        x, y = np.array(res.x), np.array(res.y)
-        self._last_x, self._last_y = x, y
-        # polish OSQP's active set exactly: a bound with a nonzero dual or (almost) met is fixed
+        z, y = np.array(res.x), np.array(res.y)
+        self._last_x, self._last_y = z, y
+        x = t0 + A @ z
+        # Polish OSQP's active set exactly: the bounds OSQP (almost) meets are
+        # fixed and the equality problem on the free cables is solved exactly.
         gap = 1e-6 * np.maximum(1.0, np.abs(x))
-        at_lo = ((x - lo < gap) | (y[k:] < 0)) & np.isfinite(lo)
-        at_hi = ((hi - x < gap) | (y[k:] > 0)) & ~at_lo & np.isfinite(hi)
+        at_lo = (x - lo < gap) & np.isfinite(lo)
+        at_hi = (hi - x < gap) & ~at_lo & np.isfinite(hi)
+        lo_tol, hi_tol = _tolerant(lo, hi)
+        for _ in range(m):
+            # OSQP's point is near-optimal: a free cable the exact solve pushes
+            # past a bound belongs at that bound (primal-only refinement).
+            free = ~(at_lo | at_hi)
+            t_eq, _, ok = self._equality_solve(
+                W[None], w[None], free[None], at_lo[None], at_hi[None], lo[None], hi[None]
+            )
+            if not ok[0]:
+                break
+            below, above = free & (t_eq[0] < lo_tol), free & (t_eq[0] > hi_tol)
+            if not (below | above).any():
+                return t_eq[0]
+            at_lo, at_hi = at_lo | below, at_hi | above
         t_as, conv = self._active_set(
             W[None], w[None], at_lo[None], at_hi[None], lo[None], hi[None]
         )

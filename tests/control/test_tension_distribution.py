@@ -148,3 +148,47 @@ def test_one_pose_calls_match_the_batch():
         assert one.tensions.shape == (1, 8) and one.feasible[0]
         np.testing.assert_allclose(one.tensions[0], batch.tensions[k], rtol=1e-10, atol=1e-8)
     assert {"direct", "active_set"} <= stages
+
+
+def test_arm_gravity_balance_small_wrench_against_independent_solvers():
+    """The arm's wrenches are ~1 N m against tensions of tens of N, and with the
+    lower bound active fewer cables stay free than there are equations: the
+    direct QP form stalls in OSQP there. Feasibility must match an LP and the
+    objective an independent SLSQP solve."""
+    from scipy.optimize import linprog, minimize
+
+    import cablekit
+
+    arm = cablekit.load_robot("arm8")
+    rng = np.random.default_rng(0)
+    qs = np.vstack([arm.neutral(), rng.uniform(-0.6, 0.6, (24, 8))])
+    W = -np.transpose(arm.cable_jacobian(qs), (0, 2, 1))
+    w = arm.generalized_gravity(qs)
+    for t_min in (1.0, 20.0):
+        result = TensionDistributor(12, t_min, 800.0).solve(W, w)
+        lp = [
+            linprog(np.zeros(12), A_eq=W[i], b_eq=w[i], bounds=[(t_min, 800.0)] * 12).status == 0
+            for i in range(len(qs))
+        ]
+        np.testing.assert_array_equal(result.feasible, lp)
+        assert result.feasible[0]  # the straight arm can be held with every cable taut
+        assert result.residual[result.feasible].max() <= 1e-9
+        for i in np.flatnonzero(result.feasible)[:8]:
+            t = result.tensions[i]
+            assert (t >= t_min - 1e-9).all() and (t <= 800 + 1e-9).all()
+            ref = minimize(
+                lambda x: x @ x,
+                np.clip(t + 1.0, t_min, 800.0),
+                jac=lambda x: 2 * x,
+                constraints=[
+                    {
+                        "type": "eq",
+                        "fun": lambda x, i=i: W[i] @ x - w[i],
+                        "jac": lambda x, i=i: W[i],
+                    }
+                ],
+                bounds=[(t_min, 800.0)] * 12,
+                method="SLSQP",
+                options={"ftol": 1e-15, "maxiter": 1000},
+            )
+            assert t @ t <= ref.fun * (1 + 1e-8)

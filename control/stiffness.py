@@ -35,9 +35,7 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-import osqp
 import pinocchio as pin
-import scipy.sparse as sp
 from numpy.typing import ArrayLike, NDArray
 
 from cablekit.control.tension_distribution import TensionDistributor, TensionResult
@@ -295,62 +293,7 @@ def balancing_tensions(
         geo = _geometry(robot, qk)
         W[k] = geo.jacobian.T
         w[k] = geo.tool_jacobian.T @ f - robot.generalized_gravity(qk)
-    result = dist.solve(W, w)
-    for k in np.flatnonzero(~result.feasible):
-        t = _degenerate_fallback(W[k], w[k], dist.t_min, dist.t_max)
-        if t is not None:
-            result.tensions[k] = t
-            result.feasible[k] = True
-            scale = max(float(np.linalg.norm(w[k])), 1.0)
-            result.residual[k] = float(np.linalg.norm(W[k] @ t - w[k])) / scale
-            result.reason[k] = ""
-    return result
-
-
-def _degenerate_fallback(
-    W: FloatArray, w: FloatArray, lo: FloatArray, hi: FloatArray
-) -> FloatArray | None:
-    """Bounded min-norm tensions by OSQP, polished with a pseudo-inverse.
-
-    Used where the distributor reports no solution although one exists: at
-    the straight arm (q = 0) its exact polish meets a singular system (the
-    three cables of a module are symmetric), and at strongly bent
-    configurations the feasible set is a thin sliver that OSQP on the
-    unscaled rows declares infeasible. Here the rows are scaled and the
-    polish is a least-norm solve through ``pinv`` on OSQP's free set.
-    Returns None unless the result is within the bounds and balances ``w``.
-    """
-    k, m = W.shape
-    # Unit rows (lever arms of ~0.02 m otherwise defeat OSQP's infeasibility
-    # test) and an objective scaled to tensions of ~100 N.
-    row = 1.0 / np.maximum(np.linalg.norm(W, axis=1), 1e-300)
-    Ws, ws = W * row[:, None], w * row
-    solver = osqp.OSQP()
-    solver.setup(
-        sp.csc_matrix(2e-4 * np.eye(m)),
-        np.zeros(m),
-        sp.csc_matrix(np.vstack([Ws, np.eye(m)])),
-        np.concatenate([ws, lo]),
-        np.concatenate([ws, hi]),
-        verbose=False,
-        eps_abs=1e-9,
-        eps_rel=1e-9,
-        max_iter=50000,
-        polishing=True,
-    )
-    x = solver.solve(raise_error=False).x
-    if x is None or not np.isfinite(x).all():
-        return None
-    at_lo = x <= lo + 1e-6
-    at_hi = x >= hi - 1e-6
-    free = ~(at_lo | at_hi)
-    t = np.where(at_lo, lo, np.where(at_hi, hi, 0.0))
-    t[free] = np.linalg.pinv(W[:, free], rcond=1e-12) @ (w - W @ t)
-    scale = max(float(np.linalg.norm(w)), 1.0)
-    inside = (t >= lo - 1e-9).all() and (t <= hi + 1e-9).all()
-    if not inside or np.linalg.norm(W @ t - w) > 1e-9 * scale:
-        return None
-    return np.clip(t, lo, hi)
+    return dist.solve(W, w)
 
 
 def static_residual(

@@ -79,7 +79,10 @@ CDPR6 = PlatformParams(
     ea=math.inf,
     tension_min=0.0,
     tension_max=1.0e5,
-    neutral=(0.0, 0.0, 150.0, 0.0, 0.0, 0.0),
+    # Near the seed circle's start, roll = -pi as in the paper: wrench-feasible
+    # (at the centre x = y = 0 the length Jacobian's condition number is 1.3e4
+    # and the straight-line tensions would be +-250 kN, some negative).
+    neutral=(20.0, 23.0, 150.0, 0.0, 0.0, -math.pi),
     translation_limit=((-300.0, -300.0, -50.0), (300.0, 300.0, 300.0)),
     notes="Yan & Shang, J. USTC 45(7), 2015 (seed 000); DESIGN.md section 5.",
 )

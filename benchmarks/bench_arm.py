@@ -75,7 +75,10 @@ def main() -> None:
     )
     best = None
     for gain in GAINS:
-        t_gp, it_gp, ok_gp, err_gp = sweep(robot, solve_ik_gradient_projection, repeat=1, gain=gain)
+        repeat = 3 if 4.0 <= gain <= 12.0 else 1  # the slow gains once
+        t_gp, it_gp, ok_gp, err_gp = sweep(
+            robot, solve_ik_gradient_projection, repeat=repeat, gain=gain
+        )
         print(
             f"IK gradient projection k_p = {gain:>4}: {t_gp * 1e3:8.1f} ms, {it_gp:6d} "
             f"iterations, all converged: {ok_gp}, ratio {t_gp / t_placo:6.1f}x"

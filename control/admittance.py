@@ -118,6 +118,21 @@ class Admittance:
         self._e2, self._e1 = self._e1, e
         return e
 
+    def set_output(self, displacement: float | ArrayLike) -> None:
+        """Replace the latest output e(n) [m] by ``displacement`` (anti-windup).
+
+        A loop that cannot follow the correction (its actuator saturates)
+        clamps it and writes the clamped value back here, so the admittance
+        does not integrate the force error it could not act on.
+        """
+        if isinstance(self._e1, float):
+            self._e1 = float(displacement)  # type: ignore[arg-type]
+        else:
+            value = np.array(displacement, dtype=float)
+            if value.shape != self._e1.shape:
+                raise AdmittanceError("displacement shape", value.shape, f"{self._e1.shape}")
+            self._e1 = value
+
     def filter(self, force_errors: ArrayLike) -> FloatArray:
         """Run a batch of samples: ``(n, ...)`` force errors [N] -> ``(n, ...)`` displacements [m].
 

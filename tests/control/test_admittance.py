@@ -143,3 +143,17 @@ def test_shape_change_without_reset_is_an_error() -> None:
     adm.step([1.0, 2.0])
     with pytest.raises(AdmittanceError, match=r"force_errors shape = \(\) is not valid"):
         adm.filter(1.0)
+
+
+def test_set_output_replaces_the_last_output() -> None:
+    a, b = Admittance(1.0, 20.0, 100.0, 1e-3), Admittance(1.0, 20.0, 100.0, 1e-3)
+    for _ in range(10):
+        a.step(1.0)
+        b.step(1.0)
+    a.set_output(0.5)
+    b._e1 = 0.5  # the recursion's e(n-1)
+    assert a.step(2.0) == b.step(2.0)
+    c = Admittance(1.0, 20.0, 100.0, 1e-3)
+    c.step([1.0, 2.0])
+    with pytest.raises(AdmittanceError, match=r"displacement shape = \(3,\) is not valid"):
+        c.set_output([0.0, 0.0, 0.0])

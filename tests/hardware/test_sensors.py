@@ -56,6 +56,13 @@ class LoopbackServer:
             return data[:-1] + bytes([data[-1] ^ 0xFF])
         return data
 
+    async def _shutdown(self) -> None:
+        await self.server.shutdown()
+        pending = [t for t in asyncio.all_tasks() if t is not asyncio.current_task()]
+        for task in pending:  # requests still waiting on ``delay``
+            task.cancel()
+        await asyncio.gather(*pending, return_exceptions=True)
+
     def _run(self, unit_id: int) -> None:
         asyncio.set_event_loop(self.loop)
 
@@ -75,7 +82,7 @@ class LoopbackServer:
         self.loop.run_forever()
 
     def stop(self) -> None:
-        asyncio.run_coroutine_threadsafe(self.server.shutdown(), self.loop).result(5.0)
+        asyncio.run_coroutine_threadsafe(self._shutdown(), self.loop).result(5.0)
         self.loop.call_soon_threadsafe(self.loop.stop)
         self._thread.join(5.0)
         self.loop.close()

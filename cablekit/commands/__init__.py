@@ -10,4 +10,5 @@ COMMANDS = (
     "cablekit.commands.reproduce",
     "cablekit.commands.view",
     "cablekit.commands.plan",
+    "cablekit.commands.hw",
 )

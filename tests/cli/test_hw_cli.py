@@ -1,0 +1,116 @@
+"""``cablekit hw selftest|monitor`` on the emulated drives (python-can virtual bus)."""
+
+import itertools
+import re
+
+import can
+import pytest
+
+from cablekit.cli import main
+from cablekit.commands.hw import Drives, open_drives, selftest
+from cablekit.hardware import C610Emulator, C610Group
+
+_channels = itertools.count()
+
+
+def test_selftest_passes_on_the_emulator(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["hw", "selftest", "--esc", "1", "2", "5"]) == 0
+    out = capsys.readouterr().out
+    for name in ("feedback", "rpm responds", "encoder", "zero on exit"):
+        assert re.search(rf"^PASS {name}: ", out, re.M), out
+    # 0.5 A x 1000 rpm/A after 0.2 s (10 lag constants of 20 ms)
+    assert "ESC 1 +500, ESC 2 +500, ESC 5 +500" in out
+    assert "emulator holds 0, 0, 0 A" in out
+    assert "4 passed, 0 failed" in out
+
+
+def test_monitor_prints_decoded_feedback(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["hw", "monitor", "--duration", "0.05", "--rate", "100", "--current", "1"]) == 0
+    lines = [ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("t=")]
+    assert len(lines) == 6  # every 10 ms and the last sample
+    last = re.search(r"rpm\s+\+(\d+)\s+current\s+\+1\.000 A", lines[-1])
+    assert last is not None
+    # first-order lag: 1000 (1 - (1 - 1/20)^50) rpm after 50 steps of 1 ms
+    assert int(last.group(1)) == round(1000 * (1 - (1 - 1 / 20) ** 50))
+
+
+def _drives(esc_ids, emulated, rpm_per_ampere=1000.0):
+    channel = f"cablekit-hwtest-{next(_channels)}"
+    host = can.Bus(interface="virtual", channel=channel)
+    bus = can.Bus(interface="virtual", channel=channel)
+    emulator = C610Emulator(bus, emulated, rpm_per_ampere=rpm_per_ampere)
+    drives = Drives(C610Group(host, esc_ids, timeout=0.02), lambda: emulator.step(1e-3), emulator)
+    return drives, (host, bus)
+
+
+def test_selftest_fails_on_a_reversed_motor() -> None:
+    drives, buses = _drives([1], [1], rpm_per_ampere=-1000.0)
+    try:
+        checks = {c.name: c for c in selftest(drives)}
+    finally:
+        for b in buses:
+            b.shutdown()
+    assert checks["feedback"].passed
+    assert not checks["rpm responds"].passed
+    assert "ESC 1 -500; not turning forward: [1]" in checks["rpm responds"].detail
+    assert not checks["encoder"].passed
+    assert checks["zero on exit"].passed
+
+
+def test_selftest_fails_when_an_esc_is_silent() -> None:
+    drives, buses = _drives([1, 3], [1])
+    try:
+        checks = selftest(drives)
+    finally:
+        for b in buses:
+            b.shutdown()
+    assert [(c.name, c.passed) for c in checks] == [
+        ("drives answer", False),
+        ("zero on exit", False),
+    ]
+    assert "no answer from ESC 3 within 20 ms" in checks[0].detail
+    assert drives.emulator.motors[1].current == 0.0  # zero was sent although ESC 3 never answered
+
+
+def test_socketcan_without_a_bus_is_a_clean_error(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["hw", "selftest", "--interface", "socketcan", "--channel", "nosuchcan9"]) == 2
+    assert "cablekit: error: cannot open socketcan channel 'nosuchcan9'" in capsys.readouterr().err
+    assert main(["hw", "monitor", "--interface", "socketcan"]) == 2
+    assert "needs --channel" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["hw", "selftest", "--current", "11"], "test current 11.0 A; valid: 0 < current <= 10"),
+        (["hw", "monitor", "--duration", "0"], "--duration and --rate must be > 0"),
+    ],
+)
+def test_bad_options(argv, message, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(argv) == 2
+    assert message in capsys.readouterr().err
+
+
+def test_bad_esc_id_is_rejected_by_the_parser(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit):
+        main(["hw", "selftest", "--esc", "9"])
+    assert "ESC id 9; valid: 1..8" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("what", ["selftest", "monitor"])
+def test_help(what: str, capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as exit_info:
+        main(["hw", what, "--help"])
+    assert exit_info.value.code == 0
+    out = capsys.readouterr().out
+    assert "--interface {virtual,socketcan}" in out and "--esc ID [ID ...]" in out
+
+
+def test_open_drives_shuts_the_bus_down() -> None:
+    with open_drives("virtual", None, [2]) as drives:
+        drives.tick()
+        assert set(drives.motors.read_feedback()) == {2}
+    with pytest.raises(can.CanOperationError):
+        drives.motors.bus.send(
+            can.Message(arbitration_id=0x200, data=bytes(8), is_extended_id=False)
+        )

@@ -39,7 +39,7 @@ from typing import TYPE_CHECKING, Protocol
 from cablekit.errors import HardwareError, HardwareTimeout, SensorError
 
 if TYPE_CHECKING:
-    from pymodbus.client import ModbusBaseSyncClient
+    from pymodbus.client import ModbusSerialClient, ModbusTcpClient
 
 __all__ = [
     "DEFAULT_VALID_RANGE",
@@ -221,7 +221,7 @@ class ModbusTensionSensor:
 
     def __init__(
         self,
-        client: ModbusBaseSyncClient,
+        client: ModbusSerialClient | ModbusTcpClient,
         register_map: RegisterMap | None = None,
         *,
         name: str = "tension",

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import NamedTuple
 
@@ -88,7 +89,11 @@ def _step_reference(t: float) -> float:
 
 
 def simulate(
-    reference: object, disturbance: object, duration: float, slack: float, seed: int
+    reference: Callable[[float], float],
+    disturbance: Callable[[float], float],
+    duration: float,
+    slack: float,
+    seed: int,
 ) -> Run:
     """Run the loop on a fresh rig; ``reference``/``disturbance`` map t [s] -> N."""
     k = arm8_cable_stiffness(CABLE)
@@ -99,9 +104,9 @@ def simulate(
         with TensionLoop(rig.motors, rig.sensor, admittance(k)) as loop:
             for i in range(n):
                 t = i * DT
-                rig.plant.disturbance = disturbance(t)  # type: ignore[operator]
+                rig.plant.disturbance = disturbance(t)
                 rig.tick(DT)
-                out = loop.update(TensionInput(reference(t)))  # type: ignore[operator]
+                out = loop.update(TensionInput(reference(t)))
                 if out.status is LoopStatus.FAULT:
                     raise CablekitError(f"tension loop fault at t = {t:.3f} s: {out.error}")
                 cols[:, i] = (
@@ -113,7 +118,7 @@ def simulate(
                     out.current,
                 )
         seconds = time.perf_counter() - start
-    return Run(*cols, seconds=seconds)
+    return Run(cols[0], cols[1], cols[2], cols[3], cols[4], cols[5], seconds)
 
 
 def _settle_time(t: np.ndarray, error: np.ndarray, t0: float, t1: float, band: float) -> float:

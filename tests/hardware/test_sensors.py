@@ -2,13 +2,18 @@
 
 The server is pymodbus' own ``ModbusTcpServer`` with the RTU framer (RTU
 frames with CRC over a TCP socket on 127.0.0.1, a free port picked by the
-OS), run in a thread the fixture starts and stops.
+OS), run in a thread the fixture starts and stops. The serial path
+(``ModbusSerialClient`` on a tty) is tested on a pty pair the test makes,
+against an RTU device written out here (its own CRC).
 """
 
 import asyncio
 import math
+import os
+import select
 import struct
 import threading
+import tty
 from collections.abc import Iterator
 
 import pytest
@@ -208,3 +213,78 @@ def test_check_reading() -> None:
         check_reading("x", -1.0, (0.0, 5.0))
     with pytest.raises(SensorError, match="corrupt"):
         check_reading("x", math.inf, (0.0, 5.0))
+
+
+def _crc16(data: bytes) -> int:
+    """Modbus RTU CRC (poly 0xA001, init 0xFFFF), written out independently of pymodbus."""
+    crc = 0xFFFF
+    for byte in data:
+        crc ^= byte
+        for _ in range(8):
+            crc = (crc >> 1) ^ 0xA001 if crc & 1 else crc >> 1
+    return crc
+
+
+class PtyDevice:
+    """An RTU device on the master side of a pty the test makes; the sensor opens the slave."""
+
+    def __init__(self, registers: dict[int, int]) -> None:
+        self.registers = registers
+        self.requests: list[bytes] = []
+        self.corrupt_crc = False
+        self.master, self.slave = os.openpty()
+        tty.setraw(self.slave)
+        self.port = os.ttyname(self.slave)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._serve, name="pty-rtu-device")
+        self._thread.start()
+
+    def _serve(self) -> None:
+        buffer = b""
+        while not self._stop.is_set():
+            if not select.select([self.master], [], [], 0.01)[0]:
+                continue
+            buffer += os.read(self.master, 256)
+            while len(buffer) >= 8:  # read-registers requests are 8 bytes
+                request, buffer = buffer[:8], buffer[8:]
+                self.requests.append(request)
+                unit, function, address, count = struct.unpack(">BBHH", request[:6])
+                data = b"".join(
+                    struct.pack(">H", self.registers.get(address + i, 0)) for i in range(count)
+                )
+                body = struct.pack(">BBB", unit, function, 2 * count) + data
+                crc = _crc16(body) ^ (0xFFFF if self.corrupt_crc else 0)
+                os.write(self.master, body + struct.pack("<H", crc))
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._thread.join(5.0)
+        os.close(self.master)
+        os.close(self.slave)
+
+
+@pytest.fixture
+def pty_device() -> Iterator[PtyDevice]:
+    device = PtyDevice({10: 0xFFFF, 11: 0xFE0C})  # int32 -500 at registers 10-11
+    yield device
+    device.stop()
+    assert not device._thread.is_alive()
+
+
+def test_serial_rtu_over_a_pty(pty_device: PtyDevice) -> None:
+    regs = RegisterMap(address=10, kind=RegisterKind.INPUT, unit_id=7, scale=0.02)
+    with ModbusTensionSensor.serial(pty_device.port, regs, baudrate=115200, timeout=0.2) as sensor:
+        assert sensor.read() == pytest.approx(-10.0)
+    request = pty_device.requests[0]
+    assert request[:6] == bytes.fromhex("07 04 000a 0002")  # unit 7, input registers 10..11
+    assert struct.unpack("<H", request[6:])[0] == _crc16(request[:6])
+
+
+def test_serial_reply_with_a_bad_crc_times_out(pty_device: PtyDevice) -> None:
+    pty_device.corrupt_crc = True
+    regs = RegisterMap(address=10)
+    with ModbusTensionSensor.serial(pty_device.port, regs, timeout=0.1, name="m2_c1") as sensor:
+        with pytest.raises(
+            HardwareTimeout, match=r"tension sensor 'm2_c1' \(unit 1\) within 100 ms"
+        ):
+            sensor.read()

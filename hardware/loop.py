@@ -70,6 +70,14 @@ LOG_COLUMNS = (
 )
 
 
+def _number(value: object) -> float:
+    """``value`` as a float, NaN if it is not a number."""
+    try:
+        return float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        return math.nan
+
+
 class LoopStatus(enum.Enum):
     """State of the loop after an update."""
 
@@ -220,21 +228,23 @@ class TensionLoop:
     def update(self, command: TensionInput) -> TensionOutput:
         """Run one sample; see the module docstring."""
         time = self.sample * self.dt
+        values: dict[str, float] = {"f_ref": math.nan}
         if self.status is LoopStatus.FAULT:
             self._stop_quietly()
-            out = self._faulted(time, float(command.f_ref), str(self.fault))
+            out = self._faulted(time, _number(command.f_ref), str(self.fault))
             self.sample += 1
+            self._log(out)
             return out
-        values: dict[str, float] = {"f_ref": float(command.f_ref)}
         try:
+            values["f_ref"] = float(command.f_ref)
             out = self._step(command, time, values)
+            self._log(out)
         except CablekitError as exc:
             return self._fail(exc, time, values)
         except BaseException as exc:
             self._fail(exc, time, values)
             raise
         self.sample += 1
-        self._log(out)
         return out
 
     def _step(self, command: TensionInput, time: float, values: dict[str, float]) -> TensionOutput:

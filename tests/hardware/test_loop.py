@@ -146,6 +146,9 @@ def test_sensor_timeout_faults_with_zero_current_latched(rig: CableRig, tmp_path
     assert len(rows) == 120 and list(rows[0]) == list(LOG_COLUMNS)
     assert rows[-1]["status"] == "fault" and float(rows[-1]["current"]) == 0.0
     assert [float(r["t"]) for r in rows] == pytest.approx([k * DT for k in range(120)])
+    loop.log.flush()
+    rows = _rows(log)  # the latched samples are logged too
+    assert len(rows) == 130 and {r["status"] for r in rows[119:]} == {"fault"}
     loop.reset()
     assert _run(rig, loop, 1)[0].status is LoopStatus.WORKING
     loop.close()
@@ -243,6 +246,17 @@ def test_bad_reference_or_overload_faults(rig: CableRig, f_ref, disturbance, mes
     import re
 
     assert re.search(message, out.error)
+
+
+def test_non_number_reference_faults_safe(rig: CableRig) -> None:
+    loop = TensionLoop(rig.motors, rig.sensor, _admittance())
+    _run(rig, loop, 30, f_ref=6.0)
+    rig.tick(DT)
+    with pytest.raises(ValueError, match="could not convert string to float"):
+        loop.update(TensionInput("six"))  # type: ignore[arg-type]
+    assert loop.status is LoopStatus.FAULT
+    rig.tick(DT)
+    assert rig.emulator.motors[1].current == 0.0
 
 
 def test_motor_timeout_faults(rig: CableRig) -> None:

@@ -22,7 +22,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import scipy.signal
 from numpy.typing import ArrayLike, NDArray
 
 from cablekit.errors import AdmittanceError
@@ -146,6 +145,9 @@ class Admittance:
         self._check_shape(f.shape[1:])
         if f.shape[0] == 0:
             return f.copy()
+        # scipy.signal takes ~1 s to import; only the batched filter needs it.
+        import scipy.signal
+
         b, a = self.coefficients
         shape = f.shape[1:]
         past_e = np.stack([np.broadcast_to(self._e1, shape), np.broadcast_to(self._e2, shape)])

@@ -12,4 +12,8 @@ def test_readme_snippets_run() -> None:
     namespace: dict[str, object] = {}
     for block in blocks:
         exec(compile(block, str(README), "exec"), namespace)
-    assert "arm" in namespace
+    sol, move, s, ik = (namespace[k] for k in ("sol", "move", "s", "ik"))
+    assert sol.feasible.all()  # type: ignore[attr-defined]
+    assert ik.converged  # type: ignore[attr-defined]
+    assert s.k_z > 0  # type: ignore[attr-defined]
+    assert move.p[-1] == 0.010  # type: ignore[attr-defined]

@@ -20,6 +20,7 @@ force error, so a position loop behind it holds the force without offset.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -149,14 +150,15 @@ class Admittance:
         import scipy.signal
 
         b, a = self.coefficients
+        # Normalised so that a[0] = 1: scipy < 1.17's lfiltic ignores a[0].
+        b, a = b / a[0], a / a[0]
         shape = f.shape[1:]
         past_e = np.stack([np.broadcast_to(self._e1, shape), np.broadcast_to(self._e2, shape)])
         past_f = np.stack([np.broadcast_to(self._f1, shape), np.broadcast_to(self._f2, shape)])
         zi = np.empty((2, *shape))
         for index in np.ndindex(shape):
-            zi[(slice(None), *index)] = scipy.signal.lfiltic(
-                b, a, past_e[(slice(None), *index)], past_f[(slice(None), *index)]
-            )
+            at: tuple[Any, ...] = (slice(None), *index)
+            zi[at] = scipy.signal.lfiltic(b, a, past_e[at], past_f[at])
         e, _ = scipy.signal.lfilter(b, a, f, axis=0, zi=zi)
         f_all = np.concatenate([past_f[::-1], f])  # dF(n-2), dF(n-1), dF(0), ...
         e_all = np.concatenate([past_e[::-1], e])

@@ -484,7 +484,9 @@ class MeshcatViewer(Viewer):
                 f"{robot.name}: tensions have shape {tensions.shape}; valid: "
                 f"({robot.num_cables},) for one configuration or ({n}, {robot.num_cables})"
             )
-        everything = [p.reshape(-1, 3) for p in points] + [kin.oMi[:, 1:, :3, 3].reshape(-1, 3)]
+        everything: list[NDArray[np.float64]] = [
+            np.asarray(p, dtype=float).reshape(-1, 3) for p in points
+        ] + [np.asarray(kin.oMi[:, 1:, :3, 3], dtype=float).reshape(-1, 3)]
         if _has_frames(robot, PLATFORM_FRAME):
             everything.append(self._ground_points(robot, kin))
         self._extra_points = everything

@@ -72,7 +72,7 @@ def seed_circle(samples: int = 121) -> Trajectory:
     a = np.zeros_like(q)
     a[:, 0] = -0.03 * np.sin(0.1 * t)
     a[:, 1] = -0.03 * np.cos(0.1 * t)
-    return Trajectory(t, q, v, a)
+    return Trajectory(np.asarray(t, dtype=float), q, v, a)
 
 
 def _is_platform(robot: CableRobot) -> bool:
@@ -231,7 +231,7 @@ def read_trajectory_csv(path: str | Path, robot: CableRobot) -> Trajectory:
                 ) from None
     col = {name: values[:, k] for k, name in enumerate(wanted)}
     if platform:
-        q = np.zeros((len(body), robot.nq))
+        q: FloatArray = np.zeros((len(body), robot.nq))
         for name, j in PLATFORM_COLUMNS.items():
             q[:, j] = col[name]
     else:

@@ -14,9 +14,19 @@ two phases:
 2. *refine*: once the tool is within ``switch_tolerance`` of the target, the
    tool task becomes hard (an equality of the QP; ``Priority.SCALED`` makes
    it scaled) and the secondary tasks move the arm in its null space until
-   the step vanishes. The step's regularization adapts (Levenberg-Marquardt
-   style). Where placo cannot solve the hard task (a singular Jacobian, or a
-   conflict with the joint limits) that iteration is a tool-only soft step.
+   the step vanishes. Near the solution that iteration converges linearly
+   (the step's regularization damps a nearly flat direction of the elbow
+   objective): when two successive steps are parallel, their ratio r gives
+   the limit, and the next step is stretched by 1 / (1 - r) (Aitken's
+   extrapolation; the hard tool task takes the tool back to the target at the
+   next step). Where placo cannot solve the hard task (a singular Jacobian,
+   or a conflict with the joint limits) that iteration is a tool-only soft
+   step.
+
+The loop reads the errors from placo's own tasks (their error at the
+configuration they were linearised at), so an iteration is one QP and one
+kinematics update; a configuration is accepted when its errors are within the
+tolerances and the step placo computes from it is below the step tolerance.
 
 :func:`solve_ik_gradient_projection` is the seed's eq. (54),
 ``dq = J^+ e + k_p (I - J^+ J) grad H``, with the distance objective
@@ -62,6 +72,15 @@ REACH_DAMPING = 1e-4
 REACH_ELBOW_FACTOR = 1e-2
 #: Largest regularization weight of the refine phase [cost] / [rad^2].
 MAX_DAMPING = 10.0
+#: Reach steps that reduce the tool error by less than this factor count as a
+#: stall of the soft tool task against the elbow pull (which is then dropped) [-].
+REACH_STALL_RATIO = 0.9
+#: Factor of the refine regularization after a step longer than the one before [-].
+DAMPING_GROWTH = 4.0
+#: Smallest |cos| of the angle between two steps that are extrapolated [-].
+EXTRAPOLATION_COSINE = 0.99
+#: Largest stretch factor 1 / (1 - r) of an extrapolated step [-].
+MAX_EXTRAPOLATION = 100.0
 
 
 class Priority(str, Enum):
@@ -121,6 +140,20 @@ def check_joint_limits(robot: CableRobot, q: ArrayLike, what: str = "q") -> Floa
     return qs
 
 
+_REST: dict[tuple[int, str], tuple[CableRobot, FloatArray]] = {}
+
+
+def _rest_rotation(robot: CableRobot, frame: str) -> FloatArray:
+    """Rotation of ``frame`` at the rest configuration (cached per robot)."""
+    entry = _REST.get((id(robot), frame))
+    if entry is None or entry[0] is not robot:
+        rest = robot.frame_placement(robot.neutral(), frame)
+        assert isinstance(rest, pin.SE3)
+        entry = (robot, rest.rotation.copy())
+        _REST[(id(robot), frame)] = entry
+    return entry[1]
+
+
 def target_pose(robot: CableRobot, target: object, frame: str = "tool") -> pin.SE3:
     """A tool target as SE3: an SE3, a (4, 4) transform, or a (3,) position (rest orientation)."""
     if isinstance(target, pin.SE3):
@@ -134,11 +167,9 @@ def target_pose(robot: CableRobot, target: object, frame: str = "tool") -> pin.S
                 f"got {type(target).__name__}"
             ) from None
         if m.shape == (3,):
-            rest = robot.frame_placement(robot.neutral(), frame)
-            assert isinstance(rest, pin.SE3)
             pos = m
             m = np.eye(4)
-            m[:3, :3] = rest.rotation
+            m[:3, :3] = _rest_rotation(robot, frame)
             m[:3, 3] = pos
         elif m.shape != (4, 4):
             raise IKError(
@@ -176,6 +207,8 @@ def pose_error(robot: CableRobot, q: FloatArray, target: pin.SE3, frame: str) ->
 def _active(robot: CableRobot, q: FloatArray) -> tuple[str, ...]:
     lo, hi = robot.model.lowerPositionLimit, robot.model.upperPositionLimit
     on = (q <= lo + ACTIVE_LIMIT_TOLERANCE) | (q >= hi - ACTIVE_LIMIT_TOLERANCE)
+    if not on.any():
+        return ()
     return tuple(n for n, a in zip(robot.joint_names, on) if a)
 
 
@@ -191,10 +224,11 @@ def _result(
     reason: str,
     start: float,
 ) -> IKResult:
-    err = pose_error(robot, q, target, frame)
+    err = pose_error(robot, q, target, frame)  # forward kinematics at q, for both frames
     dist = None
     if elbow is not None:
-        dist = float(np.linalg.norm(robot.frame_position(q, elbow_frame) - elbow))
+        at = pin.updateFramePlacement(robot.model, robot.data, robot.frame_id(elbow_frame))
+        dist = float(np.linalg.norm(at.translation - elbow))
     return IKResult(
         q=q,
         iterations=iterations,
@@ -225,15 +259,22 @@ class _PlacoIK:
         ):
             self.wrapper.set_joint_limits(name, float(lo), float(hi))
         self.tool = self.solver.add_frame_task(frame, np.eye(4))
+        # The frame task's two parts; their error is placo's tool error at the
+        # configuration of the last solve (position [m], log3 of R* R^T [rad]).
+        self.tool_position = self.tool.position()
+        self.tool_orientation = self.tool.orientation()
         self.elbow = self.solver.add_position_task(elbow_frame, np.zeros(3))
         self.posture = self.solver.add_joints_task()
         self.regularization = self.solver.add_regularization_task(1.0)
         self.names = robot.joint_names
         self.offsets = np.array([self.wrapper.get_joint_offset(n) for n in self.names])
+        # Velocity offsets of the joints in placo's step (after the masked floating base).
+        self.v_offsets = np.array([self.wrapper.get_joint_v_offset(n) for n in self.names])
 
     def set_q(self, q: FloatArray) -> None:
-        for name, value in zip(self.names, q):
-            self.wrapper.set_joint(name, float(value))
+        full = np.array(self.wrapper.state.q)
+        full[self.offsets] = q
+        self.wrapper.state.q = full
         self.wrapper.update_kinematics()
 
     def get_q(self) -> FloatArray:
@@ -255,38 +296,6 @@ def _placo(robot: CableRobot, frame: str, elbow_frame: str) -> _PlacoIK:
 def _start(robot: CableRobot, q0: ArrayLike | None) -> FloatArray:
     q = robot.neutral() if q0 is None else q0
     return check_joint_limits(robot, q, "q0")[0].copy()
-
-
-class _State:
-    """Tool errors and elbow distance at q from Pinocchio (two frames only)."""
-
-    def __init__(
-        self,
-        robot: CableRobot,
-        goal: pin.SE3,
-        frame: str,
-        elbow_frame: str,
-        elbow: FloatArray | None,
-        posture: FloatArray | None,
-    ) -> None:
-        self.model, self.data = robot.model, robot.data
-        self.fid = robot.frame_id(frame)
-        self.eid = robot.frame_id(elbow_frame)
-        self.goal_p = goal.translation.copy()
-        self.goal_r = goal.rotation.copy()
-        self.elbow = elbow
-
-    def errors(self, q: FloatArray) -> tuple[float, float, float]:
-        """Position error [m], orientation error [rad], squared elbow distance [m^2]."""
-        pin.forwardKinematics(self.model, self.data, q)
-        cur = pin.updateFramePlacement(self.model, self.data, self.fid)
-        dp = cur.translation - self.goal_p
-        pe = math.sqrt(float(dp @ dp))
-        oe = float(np.linalg.norm(pin.log3(self.goal_r @ cur.rotation.T)))
-        if self.elbow is None:
-            return pe, oe, 0.0
-        de = pin.updateFramePlacement(self.model, self.data, self.eid).translation - self.elbow
-        return pe, oe, float(de @ de)
 
 
 def solve_ik(
@@ -348,75 +357,68 @@ def solve_ik(
     q = _start(robot, q0)
     prio = Priority(priority)
     ik = _placo(robot, frame, elbow_frame)
+    state = ik.wrapper.state
     ik.set_q(q)
     ik.tool.T_world_frame = goal.homogeneous
     ik.tool.configure(frame, "soft", 1.0, 1.0)
     ik.elbow.target_world = np.zeros(3) if elbow_p is None else elbow_p
     reach_weight = 0.0 if elbow_p is None else REACH_ELBOW_FACTOR * float(elbow_weight)
     ik.elbow.configure(elbow_frame, "soft", reach_weight)
-    ik.posture.set_joints(
-        {n: float(v) for n, v in zip(robot.joint_names, q if post is None else post)}
-    )
+    if post is not None:
+        ik.posture.set_joints({n: float(v) for n, v in zip(ik.names, post)})
     ik.posture.configure("posture", "soft", 0.0)
     ik.regularization.configure("regularization", "soft", REACH_DAMPING)
     secondary = elbow_p is not None or post is not None
-    lam = float(damping)
-    cost = np.inf
+    lam, lam_set = float(damping), REACH_DAMPING
+    lo, hi = robot.model.lowerPositionLimit, robot.model.upperPositionLimit
+    joints, offsets = ik.v_offsets, ik.offsets
     refine = False
     stalls = 0
     reason = f"no convergence in {max_iterations} iterations"
     converged = False
-    it = 0
-    state = _State(robot, goal, frame, elbow_frame, elbow_p, post)
-    pe, oe, _ = state.errors(q)
     mode = "soft"
+    reach_error = math.inf
+    last: FloatArray | None = None  # the previous refine step, for the extrapolation
+    q_k = np.array(state.q)
+    it = 0
     for it in range(1, max_iterations + 1):
-        if not refine and pe < switch_tolerance and oe < switch_tolerance:
-            refine = True
-            stalls = 0
-            if elbow_p is not None:
-                ik.elbow.configure(elbow_frame, "soft", float(elbow_weight))
-            if post is not None:
-                ik.posture.configure("posture", "soft", float(posture_weight))
-        if refine:
+        q_k = np.array(state.q)  # the configuration placo linearises at
+        if refine and lam != lam_set:
             ik.regularization.configure("regularization", "soft", lam)
+            lam_set = lam
         want = prio.value if refine and prio is not Priority.SOFT else "soft"
         if want != mode:
             ik.tool.configure(frame, want, 1.0, 1.0)
             mode = want
         try:
-            ik.solver.solve(True)
+            dq = ik.solver.solve(True)
         except RuntimeError:
             # placo could not solve the hard task: a singular tool Jacobian ("QR
             # decomposition failed") or a conflict with the joint limits
-            # ("infeasible QP"). Take a tool-only soft step instead.
-            ik.set_q(q)
+            # ("infeasible QP"); the configuration is unchanged. Take a tool-only
+            # soft step instead (this happens in the refine phase only).
             ik.tool.configure(frame, "soft", 1.0, 1.0)
             mode = "soft"
             ik.elbow.configure(elbow_frame, "soft", 0.0)
             ik.posture.configure("posture", "soft", 0.0)
             ik.regularization.configure("regularization", "soft", REACH_DAMPING)
-            ik.solver.solve(True)
-            if elbow_p is not None:  # recovery happens in the refine phase only
+            lam_set = REACH_DAMPING
+            dq = ik.solver.solve(True)
+            if elbow_p is not None:
                 ik.elbow.configure(elbow_frame, "soft", float(elbow_weight))
             if post is not None:
                 ik.posture.configure("posture", "soft", float(posture_weight))
-        ik.wrapper.update_kinematics()
-        q_new = ik.get_q()
-        step = float(np.abs(q_new - q).max())
-        q = q_new
-        pe, oe, elbow_sq = state.errors(q)
-        on_target = pe <= position_tolerance and oe <= orientation_tolerance
-        if refine:
-            new_cost = elbow_weight * elbow_sq + 1e6 * (pe**2 + oe**2)
-            if post is not None:
-                new_cost += posture_weight * float((q - post) @ (q - post))
-            lam = min(lam * 10.0, MAX_DAMPING) if new_cost > cost else max(lam * 0.5, damping)
-            cost = new_cost
+            last = None
+        # The tasks' errors are those at q_k, where placo linearised them.
+        pe = ik.tool_position.error_norm()
+        oe = ik.tool_orientation.error_norm()
+        d = dq[joints]
+        step = float(np.abs(d).max())
         if step <= step_tolerance:
-            if on_target and (refine or not secondary):
-                converged, reason = True, ""
-                break
+            if pe <= position_tolerance and oe <= orientation_tolerance:
+                if refine or not secondary:
+                    converged, reason = True, ""
+                    break
             stalls += 1
             if not refine and reach_weight > 0.0:
                 # The soft elbow pull balances the soft tool task: drop it.
@@ -431,7 +433,39 @@ def solve_ik(
                 break
         else:
             stalls = 0
-    q = np.clip(q, robot.model.lowerPositionLimit, robot.model.upperPositionLimit)
+        if not refine:
+            if pe < switch_tolerance and oe < switch_tolerance:
+                refine = True
+                stalls = 0
+                if elbow_p is not None:
+                    ik.elbow.configure(elbow_frame, "soft", float(elbow_weight))
+                if post is not None:
+                    ik.posture.configure("posture", "soft", float(posture_weight))
+            elif reach_weight > 0.0 and max(pe, oe) > REACH_STALL_RATIO * reach_error:
+                # The tool barely approaches: the elbow pull holds it back.
+                reach_weight = 0.0
+                ik.elbow.configure(elbow_frame, "soft", 0.0)
+            reach_error = max(pe, oe)
+        elif step > step_tolerance:
+            dd = float(d @ d)
+            if last is not None:
+                ll = float(last @ last)
+                if dd > ll:
+                    # A longer step than the last one: the damped iteration cycles.
+                    lam = min(lam * DAMPING_GROWTH, MAX_DAMPING)
+                else:
+                    # Linear convergence d_{k+1} = r d_k along one direction: jump to
+                    # its limit q_k + d / (1 - r) (|r| <= 1 here, as |d| <= |last|).
+                    r = float(d @ last) / ll
+                    if r * r * ll >= EXTRAPOLATION_COSINE**2 * dd and r < 1.0:
+                        stretch = min(1.0 / (1.0 - r), MAX_EXTRAPOLATION) - 1.0
+                        moved = np.array(state.q)
+                        moved[offsets] = np.clip(moved[offsets] + stretch * d, lo, hi)
+                        state.q = moved
+                        d = None
+            last = d
+        ik.wrapper.update_kinematics()
+    q = np.clip(q_k[offsets], lo, hi)
     return _result(robot, q, goal, frame, elbow_p, elbow_frame, it, converged, reason, start)
 
 

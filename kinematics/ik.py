@@ -77,10 +77,12 @@ MAX_DAMPING = 10.0
 REACH_STALL_RATIO = 0.9
 #: Factor of the refine regularization after a step longer than the one before [-].
 DAMPING_GROWTH = 4.0
+#: A step back along the last one longer than this fraction of it is a cycle [-].
+CYCLE_RATIO = 0.9
 #: Smallest |cos| of the angle between two steps that are extrapolated [-].
 EXTRAPOLATION_COSINE = 0.99
 #: Largest stretch factor 1 / (1 - r) of an extrapolated step [-].
-MAX_EXTRAPOLATION = 100.0
+MAX_EXTRAPOLATION = 10.0
 
 
 class Priority(str, Enum):
@@ -144,14 +146,18 @@ _REST: dict[tuple[int, str], tuple[CableRobot, FloatArray]] = {}
 
 
 def _rest_rotation(robot: CableRobot, frame: str) -> FloatArray:
-    """Rotation of ``frame`` at the rest configuration (cached per robot)."""
+    """Rotation of ``frame`` at the rest configuration, exp3(log3(R)) (cached per robot)."""
     entry = _REST.get((id(robot), frame))
     if entry is None or entry[0] is not robot:
         rest = robot.frame_placement(robot.neutral(), frame)
         assert isinstance(rest, pin.SE3)
-        entry = (robot, rest.rotation.copy())
+        entry = (robot, pin.exp3(pin.log3(rest.rotation)))
         _REST[(id(robot), frame)] = entry
     return entry[1]
+
+
+def _non_finite(rows: FloatArray) -> None:
+    raise IKError(f"target has a non-finite entry: {rows.tolist()}; every entry must be finite")
 
 
 def target_pose(robot: CableRobot, target: object, frame: str = "tool") -> pin.SE3:
@@ -167,19 +173,17 @@ def target_pose(robot: CableRobot, target: object, frame: str = "tool") -> pin.S
                 f"got {type(target).__name__}"
             ) from None
         if m.shape == (3,):
-            pos = m
-            m = np.eye(4)
-            m[:3, :3] = _rest_rotation(robot, frame)
-            m[:3, 3] = pos
-        elif m.shape != (4, 4):
+            rest = _rest_rotation(robot, frame)  # a rotation already: no check needed
+            if not np.isfinite(m).all():
+                _non_finite(np.column_stack([rest, m]))
+            return pin.SE3(rest, m.copy())
+        if m.shape != (4, 4):
             raise IKError(
                 f"target has shape {m.shape}; valid: a pinocchio.SE3, a (4, 4) transform or "
                 "a (3,) position [m]"
             )
     if not np.isfinite(m).all():
-        raise IKError(
-            f"target has a non-finite entry: {m[:3].tolist()}; every entry must be finite"
-        )
+        _non_finite(m[:3])
     rot = m[:3, :3]
     if np.abs(rot.T @ rot - np.eye(3)).max() > 1e-6 or np.linalg.det(rot) < 0:
         raise IKError("target rotation is not a rotation matrix (R^T R = I, det R = 1)")
@@ -242,6 +246,13 @@ def _result(
     )
 
 
+def _index(offsets: list[int]) -> slice | NDArray[np.int_]:
+    """Offsets as a slice (a view, no copy) when contiguous, as in a URDF chain."""
+    if offsets == list(range(offsets[0], offsets[0] + len(offsets))):
+        return slice(offsets[0], offsets[0] + len(offsets))
+    return np.array(offsets)
+
+
 class _PlacoIK:
     """placo wrapper, solver and tasks for one robot (built once, reused)."""
 
@@ -267,9 +278,9 @@ class _PlacoIK:
         self.posture = self.solver.add_joints_task()
         self.regularization = self.solver.add_regularization_task(1.0)
         self.names = robot.joint_names
-        self.offsets = np.array([self.wrapper.get_joint_offset(n) for n in self.names])
-        # Velocity offsets of the joints in placo's step (after the masked floating base).
-        self.v_offsets = np.array([self.wrapper.get_joint_v_offset(n) for n in self.names])
+        self.offsets = _index([self.wrapper.get_joint_offset(n) for n in self.names])
+        # The joints in placo's step (after the masked floating base).
+        self.v_index = _index([self.wrapper.get_joint_v_offset(n) for n in self.names])
 
     def set_q(self, q: FloatArray) -> None:
         full = np.array(self.wrapper.state.q)
@@ -329,10 +340,10 @@ def solve_ik(
         priority: Priority of the tool task in the refine phase.
         elbow_weight: Weight of the elbow task.
         posture_weight: Weight of the posture task.
-        damping: Smallest weight of placo's regularization of the step in the
-            refine phase; it grows tenfold (Levenberg-Marquardt style) after
-            any step that raises the secondary cost, and shrinks back after
-            steps that lower it (the reach phase uses ``REACH_DAMPING``).
+        damping: Weight of placo's regularization of the step in the refine
+            phase; it grows by ``DAMPING_GROWTH`` (up to ``MAX_DAMPING``) after
+            a step longer than the one before it, a sign that the damped
+            iteration cycles (the reach phase uses ``REACH_DAMPING``).
         position_tolerance: Tool position tolerance [m].
         orientation_tolerance: Tool orientation tolerance [rad].
         step_tolerance: Largest joint step [rad] at which the secondary
@@ -371,7 +382,9 @@ def solve_ik(
     secondary = elbow_p is not None or post is not None
     lam, lam_set = float(damping), REACH_DAMPING
     lo, hi = robot.model.lowerPositionLimit, robot.model.upperPositionLimit
-    joints, offsets = ik.v_offsets, ik.offsets
+    joints, offsets = ik.v_index, ik.offsets
+    hard = prio.value if prio is not Priority.SOFT else "soft"
+    small = robot.nv * step_tolerance**2  # |d|^2 above this: max |d_i| > step_tolerance
     refine = False
     stalls = 0
     reason = f"no convergence in {max_iterations} iterations"
@@ -386,10 +399,11 @@ def solve_ik(
         if refine and lam != lam_set:
             ik.regularization.configure("regularization", "soft", lam)
             lam_set = lam
-        want = prio.value if refine and prio is not Priority.SOFT else "soft"
+        want = hard if refine else "soft"
         if want != mode:
             ik.tool.configure(frame, want, 1.0, 1.0)
             mode = want
+        plain = True  # a step of the refine iteration (not a recovery step)
         try:
             dq = ik.solver.solve(True)
         except RuntimeError:
@@ -408,13 +422,14 @@ def solve_ik(
                 ik.elbow.configure(elbow_frame, "soft", float(elbow_weight))
             if post is not None:
                 ik.posture.configure("posture", "soft", float(posture_weight))
-            last = None
+            plain = False
         # The tasks' errors are those at q_k, where placo linearised them.
         pe = ik.tool_position.error_norm()
         oe = ik.tool_orientation.error_norm()
         d = dq[joints]
-        step = float(np.abs(d).max())
-        if step <= step_tolerance:
+        dd = float(d @ d)
+        moving = dd > small or float(np.abs(d).max()) > step_tolerance
+        if not moving:
             if pe <= position_tolerance and oe <= orientation_tolerance:
                 if refine or not secondary:
                     converged, reason = True, ""
@@ -446,24 +461,25 @@ def solve_ik(
                 reach_weight = 0.0
                 ik.elbow.configure(elbow_frame, "soft", 0.0)
             reach_error = max(pe, oe)
-        elif step > step_tolerance:
-            dd = float(d @ d)
+        elif moving and plain:
             if last is not None:
                 ll = float(last @ last)
-                if dd > ll:
-                    # A longer step than the last one: the damped iteration cycles.
+                r = float(d @ last) / ll
+                if r < 0.0 and (dd > ll or r < -CYCLE_RATIO):
+                    # A step back nearly as long as the last one, or longer: the damped
+                    # iteration cycles.
                     lam = min(lam * DAMPING_GROWTH, MAX_DAMPING)
-                else:
+                elif dd <= ll and r * r * ll >= EXTRAPOLATION_COSINE**2 * dd and r < 1.0:
                     # Linear convergence d_{k+1} = r d_k along one direction: jump to
                     # its limit q_k + d / (1 - r) (|r| <= 1 here, as |d| <= |last|).
-                    r = float(d @ last) / ll
-                    if r * r * ll >= EXTRAPOLATION_COSINE**2 * dd and r < 1.0:
-                        stretch = min(1.0 / (1.0 - r), MAX_EXTRAPOLATION) - 1.0
-                        moved = np.array(state.q)
-                        moved[offsets] = np.clip(moved[offsets] + stretch * d, lo, hi)
-                        state.q = moved
-                        d = None
-            last = d
+                    stretch = min(1.0 / (1.0 - r), MAX_EXTRAPOLATION) - 1.0
+                    moved = np.array(state.q)
+                    moved[offsets] = np.clip(moved[offsets] + stretch * d, lo, hi)
+                    state.q = moved
+                    plain = False  # the next step starts a new pair
+            last = d if plain else None
+        else:
+            last = None
         ik.wrapper.update_kinematics()
     q = np.clip(q_k[offsets], lo, hi)
     return _result(robot, q, goal, frame, elbow_p, elbow_frame, it, converged, reason, start)

@@ -158,3 +158,35 @@ def test_gradient_projection_baseline_same_interface(arm, solutions):
     assert np.abs(base.q - solutions[0].q).max() < 1e-6
     assert base.elbow_distance == pytest.approx(solutions[0].elbow_distance, abs=1e-9)
     assert base.iterations > 5 * solutions[0].iterations
+
+
+def test_extrapolation_keeps_the_solution_and_saves_iterations(arm, solutions, monkeypatch):
+    """Aitken's extrapolation of the refine iteration changes the path, not the limit:
+    without it (stretch factor capped at 1) the same elbow distances, more iterations."""
+    from cablekit.kinematics import ik
+
+    picks = (2, 9, 14)
+    monkeypatch.setattr(ik, "MAX_EXTRAPOLATION", 1.0)
+    plain = [solve_ik(arm, PLANNING_TARGET, elbow=control_points()[i]) for i in picks]
+    for i, res in zip(picks, plain):
+        assert res.converged, res.reason
+        assert res.elbow_distance == pytest.approx(solutions[i].elbow_distance, abs=1e-12)
+    assert sum(r.iterations for r in plain) > sum(solutions[i].iterations for i in picks)
+
+
+def test_random_reachable_targets_converge(arm):
+    """Poses of random configurations, with an elbow point or a posture: every solve
+    converges onto the pose within the limits and stops at a stationary point."""
+    rng = np.random.default_rng(7)
+    hi = arm.model.upperPositionLimit
+    for k in range(12):
+        qt = rng.uniform(-0.8, 0.8, arm.nq) * hi
+        goal = arm.frame_placement(qt, "tool")
+        if k % 2:
+            res = solve_ik(arm, goal, posture=rng.uniform(-1.0, 1.0, arm.nq) * hi)
+        else:
+            res = solve_ik(arm, goal, elbow=arm.frame_position(qt, "elbow") + 0.03)
+        assert res.converged, (k, res.reason)
+        pe, oe = tool_errors(arm, res.q, goal)
+        assert pe <= 1e-9 and oe <= 1e-9
+        assert (np.abs(res.q) <= hi + 1e-12).all()

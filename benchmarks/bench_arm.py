@@ -27,7 +27,9 @@ from cablekit.kinematics import solve_ik, solve_ik_gradient_projection
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from timing import median_time  # noqa: E402
 
-GAINS = (0.5, 2.0, 4.0, 8.0, 12.0, 16.0)
+# A finer scan (k_p = 9, 10, ..., 15) put the fastest converging gain at 10; 15 and up
+# do not converge on every point.
+GAINS = (0.5, 2.0, 4.0, 8.0, 10.0, 12.0, 16.0)
 
 
 def sweep(robot, solver, repeat=3, **kwargs):

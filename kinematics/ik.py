@@ -39,7 +39,7 @@ from __future__ import annotations
 import math
 import time
 from enum import Enum
-from typing import NamedTuple
+from typing import NamedTuple, NoReturn
 
 import numpy as np
 import pinocchio as pin
@@ -75,9 +75,9 @@ MAX_DAMPING = 10.0
 #: Reach steps that reduce the tool error by less than this factor count as a
 #: stall of the soft tool task against the elbow pull (which is then dropped) [-].
 REACH_STALL_RATIO = 0.9
-#: Factor of the refine regularization after a step longer than the one before [-].
+#: Factor of the refine regularization after a cycle (see ``CYCLE_RATIO``) [-].
 DAMPING_GROWTH = 4.0
-#: A step back along the last one longer than this fraction of it is a cycle [-].
+#: A step back along the last one, longer than this fraction of it, is a cycle [-].
 CYCLE_RATIO = 0.9
 #: Smallest |cos| of the angle between two steps that are extrapolated [-].
 EXTRAPOLATION_COSINE = 0.99
@@ -156,7 +156,7 @@ def _rest_rotation(robot: CableRobot, frame: str) -> FloatArray:
     return entry[1]
 
 
-def _non_finite(rows: FloatArray) -> None:
+def _non_finite(rows: FloatArray) -> NoReturn:
     raise IKError(f"target has a non-finite entry: {rows.tolist()}; every entry must be finite")
 
 
@@ -288,9 +288,6 @@ class _PlacoIK:
         self.wrapper.state.q = full
         self.wrapper.update_kinematics()
 
-    def get_q(self) -> FloatArray:
-        return np.array(self.wrapper.state.q[self.offsets])
-
 
 _PLACO: dict[tuple[int, str, str], tuple[CableRobot, _PlacoIK]] = {}
 
@@ -342,8 +339,9 @@ def solve_ik(
         posture_weight: Weight of the posture task.
         damping: Weight of placo's regularization of the step in the refine
             phase; it grows by ``DAMPING_GROWTH`` (up to ``MAX_DAMPING``) after
-            a step longer than the one before it, a sign that the damped
-            iteration cycles (the reach phase uses ``REACH_DAMPING``).
+            a step that goes back nearly as far as the one before it, a sign
+            that the damped iteration cycles (the reach phase uses
+            ``REACH_DAMPING``).
         position_tolerance: Tool position tolerance [m].
         orientation_tolerance: Tool orientation tolerance [rad].
         step_tolerance: Largest joint step [rad] at which the secondary

@@ -7,6 +7,7 @@ Each study is a module of :mod:`cablekit.reproduce` registered in
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from pathlib import Path
 
@@ -40,7 +41,12 @@ def _run(args: argparse.Namespace) -> int:
     summaries = []
     results = []
     failed: list[str] = []
-    for name in names:
+    for number, name in enumerate(names, start=1):
+        print(
+            f"[{number}/{len(names)}] {name}: {STUDIES[name].description} ...",
+            file=sys.stderr,
+            flush=True,
+        )
         t0 = time.perf_counter()
         before = _snapshot(out)
         try:

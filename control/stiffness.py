@@ -118,52 +118,13 @@ def point_hessians(jv: FloatArray, jw: FloatArray) -> FloatArray:
     return np.asarray(np.cross(jw[:, :, lo], jv[:, :, hi], axis=1), dtype=np.float64)
 
 
-class _Routes:
-    """Segment index of a robot's cable routes (built once per robot)."""
-
-    def __init__(self, robot: CableRobot) -> None:
-        frames: list[int] = []
-        slot: dict[int, int] = {}
-        seg_a, seg_b, seg_cable = [], [], []
-        for c, cable in enumerate(robot.cables):
-            ids = [robot.frame_id(f) for f in cable.route]
-            for fid in ids:
-                if fid not in slot:
-                    slot[fid] = len(frames)
-                    frames.append(fid)
-            for a, b in zip(ids[:-1], ids[1:]):
-                seg_a.append(slot[a])
-                seg_b.append(slot[b])
-                seg_cable.append(c)
-        self.frames = frames
-        self.seg_a = np.array(seg_a)
-        self.seg_b = np.array(seg_b)
-        self.seg_cable = np.array(seg_cable)
-        self.incidence = np.zeros((robot.num_cables, len(seg_a)))
-        self.incidence[self.seg_cable, np.arange(len(seg_a))] = 1.0
-        self.tool = robot.frame_id("tool")
-        self.l_drive = np.array([c.l_drive for c in robot.cables])
-        self.ea = np.array([c.ea for c in robot.cables])
-
-
-_ROUTES: dict[int, tuple[CableRobot, _Routes]] = {}
-
-
-def _routes(robot: CableRobot) -> _Routes:
-    entry = _ROUTES.get(id(robot))
-    if entry is None or entry[0] is not robot:
-        entry = (robot, _Routes(robot))
-        _ROUTES[id(robot)] = entry
-    return entry[1]
-
-
 def _geometry(robot: CableRobot, q: FloatArray) -> _Geometry:
-    routes = _routes(robot)
+    routes = robot.route_segments
     model, data = robot.model, robot.data
     pin.computeJointJacobians(model, data, q)
     pin.updateFramePlacements(model, data)
     lwa = pin.LOCAL_WORLD_ALIGNED
-    ids = [*routes.frames, routes.tool]
+    ids = [*routes.frames.tolist(), robot.frame_id("tool")]
     jac = np.array([pin.getFrameJacobian(model, data, f, lwa) for f in ids])
     pos = np.array([data.oMf[f].translation for f in ids])
     jv, jw = jac[:, :3], jac[:, 3:]
@@ -243,17 +204,22 @@ def _check_wrench(wrench: ArrayLike | None) -> FloatArray:
     return f
 
 
-def cable_axial_stiffness(robot: CableRobot, q: ArrayLike) -> FloatArray:
-    """Axial stiffness of every cable k_i = EA / (l_drive + l_i(q)) [N/m]: ``(m,)``."""
-    qs, _ = robot.check_configuration(q)
-    routes = _routes(robot)
-    if not np.isfinite(routes.ea).all():
-        i = int(np.argmin(np.isfinite(routes.ea)))
+def _axial(robot: CableRobot, lengths: FloatArray) -> FloatArray:
+    """k_i = EA / (l_drive + l_i) [N/m] for cable path lengths ``lengths`` [m]."""
+    ea = np.array([c.ea for c in robot.cables])
+    if not np.isfinite(ea).all():
+        i = int(np.argmin(np.isfinite(ea)))
         raise StiffnessError(
             f"cable {robot.cable_names[i]!r} is inextensible (EA = inf); the stiffness "
             "model needs a finite EA [N] in the robot spec"
         )
-    return routes.ea / (routes.l_drive + robot.cable_lengths(qs[0]))
+    return ea / (np.array([c.l_drive for c in robot.cables]) + lengths)
+
+
+def cable_axial_stiffness(robot: CableRobot, q: ArrayLike) -> FloatArray:
+    """Axial stiffness of every cable k_i = EA / (l_drive + l_i(q)) [N/m]: ``(m,)``."""
+    qs, _ = robot.check_configuration(q)
+    return _axial(robot, robot.cable_lengths(qs[0]))
 
 
 def seed_tensions(robot: CableRobot, value: float = SEED_TENSION) -> FloatArray:
@@ -374,13 +340,7 @@ def joint_stiffness(
     joint limits transiently).
     """
     geo = _geometry(robot, q)
-    if cable_stiffness is None:
-        routes = _routes(robot)
-        if not np.isfinite(routes.ea).all():
-            cable_axial_stiffness(robot, q)  # raises, naming the cable
-        kc = routes.ea / (routes.l_drive + geo.lengths)
-    else:
-        kc = cable_stiffness
+    kc = _axial(robot, geo.lengths) if cable_stiffness is None else cable_stiffness
     jl = geo.jacobian
     k_theta = (
         np.einsum("m,mvw->vw", tensions, geo.cable_hessian)

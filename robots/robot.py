@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -13,7 +14,7 @@ from cablekit.errors import ConfigurationError, FrameNotFoundError, GimbalLockEr
 from cablekit.robots.spec import Cable, check_cables
 from cablekit.robots.urdf import build_model
 
-__all__ = ["CableRobot"]
+__all__ = ["CableRobot", "RouteSegments"]
 
 FloatArray = NDArray[np.float64]
 
@@ -21,6 +22,25 @@ FloatArray = NDArray[np.float64]
 GIMBAL_TOLERANCE = 1e-9
 #: A route segment shorter than this has no direction [m].
 MIN_SEGMENT = 1e-12
+
+
+class RouteSegments(NamedTuple):
+    """The straight segments of every cable route, indexed once per robot.
+
+    Attributes:
+        frames: ``(F,)`` frame ids of every route frame (each once).
+        seg_a: ``(S,)`` index into ``frames`` of each segment's winch-side end.
+        seg_b: ``(S,)`` index into ``frames`` of its other end.
+        seg_cable: ``(S,)`` the cable each segment belongs to.
+        incidence: ``(m, S)`` ones where a segment belongs to a cable, so that
+            ``incidence @ per_segment`` sums segments into cables.
+    """
+
+    frames: NDArray[np.int_]
+    seg_a: NDArray[np.int_]
+    seg_b: NDArray[np.int_]
+    seg_cable: NDArray[np.int_]
+    incidence: FloatArray
 
 
 class CableRobot:
@@ -80,7 +100,7 @@ class CableRobot:
         ]
         self._build_segments()
         self._neutral = self._initial_neutral(neutral)
-        self._pitch_index = self._euler_pitch(euler_joints)
+        self._pitch = self._euler_pitch(euler_joints)
 
     @classmethod
     def from_urdf(
@@ -118,17 +138,18 @@ class CableRobot:
             [self.model.frames[f].placement.translation for f in used]
         ).reshape(-1, 3)
         slot = {fid: k for k, fid in enumerate(used)}
-        seg_a, seg_b, seg_cable = [], [], []
-        for c, ids in enumerate(self._route_ids):
-            for a, b in zip(ids[:-1], ids[1:]):
-                seg_a.append(slot[int(a)])
-                seg_b.append(slot[int(b)])
-                seg_cable.append(c)
-        self._seg_a = np.array(seg_a, dtype=int)
-        self._seg_b = np.array(seg_b, dtype=int)
-        self._seg_cable = np.array(seg_cable, dtype=int)
-        incidence = np.zeros((len(self.cables), len(seg_a)))
-        incidence[self._seg_cable, np.arange(len(seg_a))] = 1.0
+        # Each cable's route as indices into the used frames, winch end first.
+        self._route_slots = [
+            np.array([slot[int(f)] for f in ids], dtype=int) for ids in self._route_ids
+        ]
+        empty = np.zeros(0, dtype=int)
+        self._seg_a = np.concatenate([r[:-1] for r in self._route_slots] or [empty])
+        self._seg_b = np.concatenate([r[1:] for r in self._route_slots] or [empty])
+        self._seg_cable = np.concatenate(
+            [np.full(len(r) - 1, c, dtype=int) for c, r in enumerate(self._route_slots)] or [empty]
+        )
+        incidence = np.zeros((len(self.cables), len(self._seg_a)))
+        incidence[self._seg_cable, np.arange(len(self._seg_a))] = 1.0
         self._incidence = incidence
 
     def _initial_neutral(self, neutral: Sequence[float] | None) -> FloatArray:
@@ -141,7 +162,8 @@ class CableRobot:
             )
         return q
 
-    def _euler_pitch(self, euler_joints: Sequence[str]) -> int | None:
+    def _euler_pitch(self, euler_joints: Sequence[str]) -> tuple[int, str] | None:
+        """Index in q and name of the pitch joint of ``euler_joints``, if any."""
         if not euler_joints:
             return None
         if len(euler_joints) != 3:
@@ -156,7 +178,14 @@ class CableRobot:
         joint = self.model.joints[self.model.getJointId(pitch)]
         if joint.nq != 1:
             raise ConfigurationError(f"{self.name}: euler joint {pitch!r} must have nq = 1")
-        return int(joint.idx_q)
+        return int(joint.idx_q), pitch
+
+    @property
+    def route_segments(self) -> RouteSegments:
+        """The segment index of the cable routes (what the geometry sums over)."""
+        return RouteSegments(
+            self._used_frames, self._seg_a, self._seg_b, self._seg_cable, self._incidence
+        )
 
     @property
     def nq(self) -> int:
@@ -259,20 +288,14 @@ class CableRobot:
             GimbalLockError: The Euler pitch joint at +-pi/2.
         """
         qs, batched = self._check(q, self.nq, "q")
-        if self._pitch_index is not None:
-            pitch = qs[:, self._pitch_index]
+        if self._pitch is not None:
+            index, name = self._pitch
+            pitch = qs[:, index]
             locked = np.abs(np.cos(pitch)) < GIMBAL_TOLERANCE
             if locked.any():
                 k = int(np.argmax(locked))
-                name = self.joint_names[self._pitch_of_joint()]
                 raise GimbalLockError(name, float(pitch[k]), k if batched else None)
         return qs, batched
-
-    def _pitch_of_joint(self) -> int:
-        for j in range(1, self.model.njoints):
-            if self.model.joints[j].idx_q == self._pitch_index:
-                return j - 1
-        raise AssertionError("pitch joint index out of the model")  # pragma: no cover
 
     def check_velocity(self, v: ArrayLike, what: str = "v") -> tuple[FloatArray, bool]:
         """Validate a velocity-sized vector (``v``, ``a``, ``tau``): ``(n, nv)``."""
@@ -382,12 +405,7 @@ class CableRobot:
         """
         qs, batched = self.check_configuration(q)
         pos, _ = self._route_frames(qs, jacobians=False)
-        slot = {int(fid): s for s, fid in enumerate(self._used_frames)}
-        out = []
-        for ids in self._route_ids:
-            pts = pos[:, [slot[int(i)] for i in ids]]
-            out.append(pts if batched else pts[0])
-        return out
+        return [pos[:, r] if batched else pos[0, r] for r in self._route_slots]
 
     def cable_lengths(self, q: ArrayLike) -> FloatArray:
         """Straight-line path length of every cable [m]: ``(m,)`` or ``(n, m)``."""

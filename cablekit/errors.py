@@ -95,24 +95,28 @@ class FrameNotFoundError(CablekitError, KeyError):
         return f"{where}frame {self.frame!r} is not in the model; {hint}"
 
 
-class SpecError(CablekitError, ValueError):
+class _LocatedError(CablekitError, ValueError):
+    """An error about a file, shown as ``path:line: message``.
+
+    Attributes:
+        message: What is wrong, without the location.
+        path: The offending file, or ``None``.
+        line: Its 1-based line, or ``None``.
+    """
+
+    def __init__(self, message: str, path: str | Path | None = None, line: int | None = None):
+        self.message = message
+        self.path = None if path is None else Path(path)
+        self.line = line
+        super().__init__(f"{_where(path, line)}{message}")
+
+
+class SpecError(_LocatedError):
     """A malformed robot spec (file or in-memory description)."""
 
-    def __init__(self, message: str, path: str | Path | None = None, line: int | None = None):
-        self.message = message
-        self.path = None if path is None else Path(path)
-        self.line = line
-        super().__init__(f"{_where(path, line)}{message}")
 
-
-class URDFError(CablekitError, ValueError):
+class URDFError(_LocatedError):
     """A URDF that cannot be parsed or built into a Pinocchio model."""
-
-    def __init__(self, message: str, path: str | Path | None = None, line: int | None = None):
-        self.message = message
-        self.path = None if path is None else Path(path)
-        self.line = line
-        super().__init__(f"{_where(path, line)}{message}")
 
 
 class ConfigurationError(CablekitError, ValueError):
@@ -187,17 +191,8 @@ class TrajectoryError(CablekitError, ValueError):
         super().__init__(f"{where}{name} = {value!r} is not valid; valid: {valid}")
 
 
-class ViewerError(CablekitError, ValueError):
-    """A scene that cannot be built or written (bad trajectory file, unwritable path).
-
-    Attributes:
-        path: The offending file, or ``None``.
-    """
-
-    def __init__(self, message: str, path: str | Path | None = None) -> None:
-        self.message = message
-        self.path = None if path is None else Path(path)
-        super().__init__(f"{_where(path, None)}{message}")
+class ViewerError(_LocatedError):
+    """A scene that cannot be built or written (bad trajectory file, unwritable path)."""
 
 
 class HardwareError(CablekitError):

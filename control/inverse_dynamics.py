@@ -368,6 +368,29 @@ def _result(
     )
 
 
+def _take_step(
+    robot: CableRobot,
+    p: FloatArray,
+    idx: NDArray[np.int_],
+    start: FloatArray,
+    step: FloatArray,
+    floor: FloatArray,
+    cap: FloatArray,
+    t_straight: FloatArray,
+    reasons: list[str],
+    active: BoolArray,
+) -> None:
+    """Damped step from ``start`` for samples ``idx`` into ``p``, in place.
+
+    A sample whose step cannot keep its unknowns within (floor, cap) stops:
+    it leaves ``active`` with the reason :func:`_divergence` gives (slack or divergence).
+    """
+    p[idx], stop = _damped(start, step, floor[idx], cap[idx])
+    for k in idx[stop].tolist():
+        reasons[k] = _divergence(robot.cable_names, p[k], floor[k], t_straight[k])
+    active[idx[stop]] = False
+
+
 def _newton(
     robot: CableRobot,
     model: CableModel,
@@ -417,13 +440,8 @@ def _newton(
         active[idx[singular]] = False
         idx, r, J = idx[~singular], r[~singular], J[~singular]
         step = -np.linalg.solve(J, r[..., None])[..., 0]
-        p[idx], stop = _damped(p[idx], step, floor[idx], cap[idx])
+        _take_step(robot, p, idx, p[idx], step, floor, cap, t_straight, reasons, active)
         iterations[idx] += 1
-        for j in np.flatnonzero(stop):
-            reasons[int(idx[j])] = _divergence(
-                robot.cable_names, p[idx[j]], floor[idx[j]], t_straight[idx[j]]
-            )
-        active[idx[stop]] = False
     for k in np.flatnonzero(~converged):
         if not reasons[k]:
             reasons[k] = (
@@ -498,14 +516,9 @@ def _sequential_qp(
         ok = ~bad
         step = (sol.tensions[ok] - T[ok]) / g[ok]
         pk, io = pk[ok], idx[ok]
-        p[io], stop = _damped(pk, step, floor[io], cap[io])
+        _take_step(robot, p, io, pk, step, floor, cap, t_straight, reasons, active)
         last_step[io] = np.linalg.norm(p[io] - pk, axis=1)
         iterations[io] += 1
-        for j in np.flatnonzero(stop):
-            reasons[int(io[j])] = _divergence(
-                robot.cable_names, p[io[j]], floor[io[j]], t_straight[io[j]]
-            )
-        active[io[stop]] = False
     for k in np.flatnonzero(~converged):
         if not reasons[k]:
             reasons[k] = (

@@ -372,8 +372,8 @@ class TensionDistributor:
             err = np.linalg.norm(
                 np.einsum("nkm,nm->nk", Ws[singular], t[singular]) - ws[singular], axis=1
             )
-            scale = np.maximum(np.linalg.norm(ws[singular], axis=1), 1.0)
-            consistent = err <= RESIDUAL_TOL * scale
+            size = np.maximum(np.linalg.norm(ws[singular], axis=1), 1.0)
+            consistent = err <= RESIDUAL_TOL * size
             ok[singular] = consistent
             t[np.flatnonzero(singular)[~consistent]] = np.nan
         return t, lam, ok

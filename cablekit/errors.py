@@ -154,6 +154,20 @@ class CableModelError(CablekitError, ValueError):
         )
 
 
+class SolverError(CablekitError, RuntimeError):
+    """A third-party numerical solver (OSQP, LAPACK) failed; the message says which and why.
+
+    Attributes:
+        solver: The solver's name (``"osqp"``, ...).
+        status: The solver's own status or error text.
+    """
+
+    def __init__(self, message: str, solver: str = "", status: str = "") -> None:
+        self.solver = solver
+        self.status = status
+        super().__init__(message)
+
+
 class CatenaryError(CablekitError, ValueError):
     """Impossible catenary input (span <= 0, H <= 0, L0 shorter than the chord, NaN)."""
 

@@ -21,14 +21,15 @@ import os
 import time
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
-from typing import NamedTuple
-
-import can
+from typing import TYPE_CHECKING, NamedTuple
 
 from cablekit.errors import HardwareError
-from cablekit.hardware.c610 import MAX_CURRENT, MAX_ESCS
-from cablekit.hardware.emulator import C610Emulator
-from cablekit.hardware.motors import C610Group
+
+if TYPE_CHECKING:
+    import can
+
+    from cablekit.hardware.emulator import C610Emulator
+    from cablekit.hardware.motors import C610Group
 
 __all__ = ["Check", "Drives", "open_drives", "register", "selftest"]
 
@@ -60,6 +61,11 @@ def open_drives(interface: str, channel: str | None, esc_ids: Sequence[int]) -> 
     Raises:
         HardwareError: The bus cannot be opened (with the interface, channel and reason).
     """
+    import can
+
+    from cablekit.hardware.emulator import C610Emulator
+    from cablekit.hardware.motors import C610Group
+
     buses: list[can.BusABC] = []
     emulator = None
     try:
@@ -100,6 +106,8 @@ def selftest(drives: Drives, current: float = 0.5, duration: float = 0.2) -> lis
         current: Test current [A] (0 < current <= 10).
         duration: How long the current is applied [s].
     """
+    from cablekit.hardware.c610 import MAX_CURRENT
+
     if not 0 < current <= MAX_CURRENT:
         raise HardwareError(f"test current {current!r} A; valid: 0 < current <= {MAX_CURRENT:g}")
     motors, tick = drives.motors, drives.tick
@@ -175,6 +183,8 @@ def _run_selftest(args: argparse.Namespace) -> int:
 
 
 def _run_monitor(args: argparse.Namespace) -> int:
+    from cablekit.hardware.c610 import MAX_CURRENT
+
     if not args.duration > 0 or not args.rate > 0:
         raise HardwareError("--duration and --rate must be > 0")
     if not abs(args.current) <= MAX_CURRENT:
@@ -204,6 +214,8 @@ def _run_monitor(args: argparse.Namespace) -> int:
 
 
 def _esc_id(text: str) -> int:
+    from cablekit.hardware.c610 import MAX_ESCS
+
     value = int(text)
     if not 1 <= value <= MAX_ESCS:
         raise argparse.ArgumentTypeError(f"ESC id {value}; valid: 1..{MAX_ESCS}")

@@ -3,17 +3,22 @@
 from __future__ import annotations
 
 import argparse
+from typing import TYPE_CHECKING
 
-import numpy as np
-import pinocchio as pin
-
-from cablekit.robots import BUNDLED_ROBOTS, CableRobot, load_robot
+if TYPE_CHECKING:
+    from cablekit.robots import CableRobot
 
 __all__ = ["register", "robot_summary"]
+
+#: :data:`cablekit.robots.BUNDLED_ROBOTS` for the help text, which must not
+#: import Pinocchio (cablekit.robots does); a test checks the two agree.
+_BUNDLED_ROBOTS = ("cdpr6", "cogiro8", "arm8")
 
 
 def robot_summary(robot: CableRobot) -> str:
     """A few lines describing ``robot`` at its neutral configuration."""
+    import numpy as np
+
     q = robot.neutral()
     mass = sum(inertia.mass for inertia in robot.model.inertias)
     lines = [
@@ -37,6 +42,10 @@ def robot_summary(robot: CableRobot) -> str:
 
 
 def _run(args: argparse.Namespace) -> int:
+    import pinocchio as pin
+
+    from cablekit.robots import BUNDLED_ROBOTS, load_robot
+
     for name in args.robots or BUNDLED_ROBOTS:
         print(robot_summary(load_robot(name)))
     print(f"pinocchio {pin.__version__}; bundled robots: {', '.join(BUNDLED_ROBOTS)}")
@@ -54,6 +63,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "robots",
         nargs="*",
         metavar="ROBOT",
-        help=f"robot name ({', '.join(BUNDLED_ROBOTS)}) or spec/URDF path; default: all bundled",
+        help=f"robot name ({', '.join(_BUNDLED_ROBOTS)}) or spec/URDF path; default: all bundled",
     )
     parser.set_defaults(run=_run)

@@ -13,24 +13,29 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-import numpy as np
+from cablekit.errors import CablekitError, TrajectoryError
 
 if TYPE_CHECKING:
+    import numpy as np
     from matplotlib.figure import Figure
 
-from cablekit.errors import CablekitError, TrajectoryError
-from cablekit.kinematics.cable_space import ARM8_ACTUATION, ArmMove, plan_arm_move
-from cablekit.kinematics.polynomial import polynomial_s_curve
-from cablekit.kinematics.scurve import Trajectory, plan_s_curve, s_curve
-from cablekit.robots import load_robot
+    from cablekit.kinematics.cable_space import ArmMove
+    from cablekit.kinematics.scurve import Trajectory
 
 __all__ = ["arm_columns", "register", "write_csv"]
 
 METHODS = ("convolution", "polynomial")
 
+#: ``ARM8_ACTUATION.max_output_rpm`` [rpm] of :mod:`cablekit.kinematics.cable_space`
+#: for the help text, which must not import the kinematics (and Pinocchio); a
+#: test checks the two agree.
+_ARM8_MAX_OUTPUT_RPM = 416.0
+
 
 def write_csv(path: str | Path, columns: dict[str, np.ndarray]) -> Path:
     """Write equal-length columns to ``path`` (created with its parent folders)."""
+    import numpy as np
+
     out = Path(path)
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
@@ -42,6 +47,8 @@ def write_csv(path: str | Path, columns: dict[str, np.ndarray]) -> Path:
 
 
 def _limits_line(tr: Trajectory, v: float, a: float, j: float) -> str:
+    import numpy as np
+
     peaks = [float(np.abs(x).max()) for x in (tr.v, tr.a, tr.j)]
     return (
         f"  peaks: |v| {peaks[0]:.6g} (limit {v:g}), |a| {peaks[1]:.6g} (limit {a:g}), "
@@ -50,6 +57,9 @@ def _limits_line(tr: Trajectory, v: float, a: float, j: float) -> str:
 
 
 def _run_scurve(args: argparse.Namespace) -> int:
+    from cablekit.kinematics.polynomial import polynomial_s_curve
+    from cablekit.kinematics.scurve import plan_s_curve, s_curve
+
     limits = (args.distance, args.vmax, args.amax, args.jmax, args.dt, args.amax_dec, args.jmax_dec)
     planner = s_curve if args.method == "convolution" else polynomial_s_curve
     tr = planner(*limits)
@@ -104,6 +114,8 @@ def _save(fig: Figure, path: str) -> None:
 
 
 def _configuration(text: str | None, nq: int, name: str, degrees: bool) -> np.ndarray:
+    import numpy as np
+
     if text is None:
         return np.zeros(nq)
     try:
@@ -148,6 +160,11 @@ def arm_columns(
 
 
 def _run_arm(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from cablekit.kinematics.cable_space import ARM8_ACTUATION, plan_arm_move
+    from cablekit.robots import load_robot
+
     robot = load_robot(args.robot)
     if not robot.num_cables:
         raise TrajectoryError("robot", args.robot, "a robot with cables (e.g. arm8)")
@@ -247,7 +264,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Plan q0 -> q1 along a joint-space line timed by the cable limits "
         "(m, m/s, ...); write t, the joints [rad] and per cable l_, dl_ [m], v_ [m/s], "
         "theta_ [rad] and rpm_ (lead-screw shaft). Exit code 1 if a motor's rated speed "
-        f"({ARM8_ACTUATION.max_output_rpm:g} rpm at the output) is exceeded.",
+        f"({_ARM8_MAX_OUTPUT_RPM:g} rpm at the output) is exceeded.",
     )
     arm.add_argument("--robot", default="arm8", help="robot name or spec path (default arm8)")
     arm.add_argument("--from", dest="from_", default=None, help="q0, comma-separated (default 0)")

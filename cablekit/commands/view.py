@@ -6,10 +6,7 @@ import argparse
 import time
 from pathlib import Path
 
-import numpy as np
-
 from cablekit.errors import UnknownRobotError, ViewerError
-from cablekit.robots import load_robot
 
 __all__ = ["ROBOTS", "register"]
 
@@ -26,6 +23,9 @@ def _robot_name(name: str) -> str:
 
 
 def _run(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from cablekit.robots import load_robot
     from cablekit.viz.scenes import arm_scene, platform_scene, read_trajectory_csv
 
     robot = load_robot(_robot_name(args.robot))

@@ -7,8 +7,9 @@ from pathlib import Path
 
 import pytest
 
+import cablekit
 from cablekit.cli import build_parser, main
-from cablekit.commands import COMMANDS
+from cablekit.commands import COMMANDS, info, plan
 
 SUBCOMMANDS = sorted(build_parser()._subparsers._group_actions[0].choices)  # type: ignore[union-attr]
 
@@ -40,6 +41,40 @@ def test_every_subcommand_has_help(name: str, capsys: pytest.CaptureFixture[str]
 def test_commands_registry_modules_register() -> None:
     for module in COMMANDS:
         assert callable(importlib.import_module(module).register)
+
+
+#: Top-level packages too slow to import for ``cablekit --help``.
+HEAVY = ("pinocchio", "matplotlib", "meshcat", "scipy", "can", "placo", "osqp")
+
+
+def test_parser_imports_no_heavy_package() -> None:
+    code = (
+        "import cablekit.cli, sys; cablekit.cli.build_parser(); "
+        f"print(sorted(m for m in sys.modules if m.split('.')[0] in {set(HEAVY)!r}))"
+    )
+    result = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=True
+    )
+    assert result.stdout.strip() == "[]"
+
+
+def test_package_names_load_on_first_use() -> None:
+    assert {"load_robot", "CableRobot", "Cable", "BUNDLED_ROBOTS", "robots"} <= set(dir(cablekit))
+    for name in cablekit.__all__:
+        assert getattr(cablekit, name) is not None
+    from cablekit import CableRobot, load_robot
+
+    assert isinstance(load_robot("arm8"), CableRobot)
+    assert cablekit.robots.BUNDLED_ROBOTS is cablekit.BUNDLED_ROBOTS
+    with pytest.raises(AttributeError, match="module 'cablekit' has no attribute 'nope'"):
+        cablekit.nope
+
+
+def test_help_constants_match_their_sources() -> None:
+    from cablekit.kinematics import ARM8_ACTUATION
+
+    assert info._BUNDLED_ROBOTS == cablekit.BUNDLED_ROBOTS
+    assert plan._ARM8_MAX_OUTPUT_RPM == ARM8_ACTUATION.max_output_rpm
 
 
 def test_info_prints_summaries(capsys: pytest.CaptureFixture[str]) -> None:

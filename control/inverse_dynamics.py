@@ -1,26 +1,36 @@
 """Inverse dynamics of cable robots: cable tensions that produce a motion.
 
 The generalized forces come from Pinocchio, tau = M(q) a + C(q, v) v + g(q)
-(``rnea``); the cables must supply tau = sum_i J_Bi^T F_i + J_Ai^T F_Ai with
-F_i the force of cable i on its attachment B_i, F_Ai the force on its anchor
-A_i and J the frames' point Jacobians (LOCAL_WORLD_ALIGNED, linear rows).
-Each cable model has one parameter per cable p_i (a tension for a straight
-cable, the horizontal tension H for a catenary), so the equilibrium is
-r(p) = sum_i J^T F_i(p_i) - tau = 0, with dr/dp_i = J_Bi^T dF_i/dp_i + ...:
+(``rnea``); the cables must supply tau = sum_s J_Bs^T F_s + J_As^T F_As over
+every cable span s, with F_s the force of the span on its far end B_s, F_As
+the force on its winch-side end A_s and J the points' Jacobians
+(world-aligned). The geometry comes from the robot's one geometry path
+(:meth:`~cablekit.robots.CableRobot.platform_geometry` for platform robots,
+:meth:`~cablekit.robots.CableRobot.span_geometry` for any route). Each cable
+model has one parameter per cable p_i (the chord tension: the tension of a
+straight or elastic cable, ``H chord / span`` of a catenary), so the
+equilibrium is r(p) = sum_i J^T F_i(p_i) - tau = 0:
 
-- straight: r is linear; one solve for a square robot (m = nv), a bounded
-  minimum-norm QP (:class:`~cablekit.control.tension_distribution.TensionDistributor`)
-  for a redundant one;
-- catenary: Newton on r(H) with the analytic Jacobian, started from the
-  straight-line solution; sequential QPs for redundant robots, minimising
-  the attachment-end tensions with H >= t_min and the anchor-end tension
-  <= t_max (DESIGN.md section 7). Converged when ||r|| <= tol ||tau||.
+- straight and elastic cables: r is linear in p; one solve for a square
+  robot (m = nv), a bounded minimum-norm QP
+  (:class:`~cablekit.control.tension_distribution.TensionDistributor`) for a
+  redundant one;
+- catenary: Newton on r(p) with the analytic Jacobian, started from the
+  straight-line solution (or ``start``); sequential QPs for redundant robots,
+  minimising the attachment-end tensions. Converged when
+  ||r|| <= tol ||tau||.
+
+Bounds apply to the tension magnitude at both ends of every cable,
+``t_min <= T_B, T_A <= t_max``, for every model. Every sample is solved on
+its own: one that cannot be solved (singular, slack, not converged,
+infeasible) gets ``feasible = False`` and a reason, and the other samples
+are bit-identical to solving them alone.
 """
 
 from __future__ import annotations
 
 import enum
-from collections.abc import Sequence
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -28,8 +38,14 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from cablekit.control.tension_distribution import TensionDistributor
-from cablekit.errors import CableModelError, ConfigurationError
-from cablekit.kinematics.cables import CableModel, Catenary, Straight
+from cablekit.errors import ConfigurationError, TensionBoundsError
+from cablekit.kinematics.cables import (
+    CABLE_MODELS,
+    CableModel,
+    CableState,
+    Straight,
+    cable_model,
+)
 from cablekit.robots.robot import CableRobot
 
 __all__ = ["CableModelKind", "InverseDynamicsResult", "inverse_dynamics"]
@@ -37,14 +53,30 @@ __all__ = ["CableModelKind", "InverseDynamicsResult", "inverse_dynamics"]
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
 
-#: Default relative equilibrium tolerance of the catenary solve [-].
+#: Default relative equilibrium tolerance of the nonlinear solves [-].
 CATENARY_TOL = 1e-10
+#: Relative residual a linear (straight-cable) solve must meet [-].
+LINEAR_TOL = 1e-9
+#: Bound tolerance relative to max(1, |bound|) [-].
+BOUND_TOL = 1e-9
+#: Halvings of a sequential-QP step that raises the residual.
+MAX_HALVINGS = 8
+
+
+#: The straight-line model every solve starts from.
+_STRAIGHT = Straight()
+#: lever @ _SKEW, reshaped (3, 3), is the cross-product matrix [lever]x.
+_SKEW = np.zeros((3, 9))
+_SKEW[2, 1], _SKEW[1, 2], _SKEW[2, 3], _SKEW[0, 5], _SKEW[1, 6], _SKEW[0, 7] = (
+    -1.0, 1.0, 1.0, -1.0, -1.0, 1.0
+)  # fmt: skip
 
 
 class CableModelKind(str, enum.Enum):
-    """The cable models ``inverse_dynamics`` knows by name."""
+    """The cable models ``inverse_dynamics`` knows by name (see ``CABLE_MODELS``)."""
 
     STRAIGHT = "straight"
+    ELASTIC = "elastic"
     CATENARY = "catenary"
 
 
@@ -57,14 +89,22 @@ class InverseDynamicsResult(NamedTuple):
         horizontal: ``(n, m)`` horizontal component H of the tension [N].
         lengths: ``(n, m)`` cable arc lengths (stretched) [m].
         unstretched: ``(n, m)`` unstretched lengths L0 [m] (= lengths if inextensible).
-        feasible: ``(n,)`` True where the tensions are within the bounds and
-            balance the dynamics to the tolerance.
+        feasible: ``(n,)`` True where the tensions are within the bounds at
+            both ends and balance the dynamics to the tolerance.
         reason: Per sample, ``""`` when feasible, else why (the cable, its value
-            and the violated bound, or the solver's failure).
-        residual: ``(n,)`` ||sum J^T F - tau|| / ||tau|| [-].
-        iterations: ``(n,)`` Newton / sequential-QP iterations (0 for straight).
+            and the violated bound, or why no solution exists).
+        residual: ``(n,)`` ||sum J^T F - tau|| / ||tau|| [-]; NaN where no
+            solution exists (singular pose, no convergence).
+        iterations: ``(n,)`` Newton / sequential-QP iterations (0 for linear models).
         wrench: ``(n, nv)`` generalized forces tau = M a + C v + g [N, N m].
         model: Name of the cable model used.
+        parameters: ``(n, m)`` the model parameters (chord tensions) [N]: pass
+            the result as ``start=`` to warm-start the next call, or to a
+            model's ``shape``.
+        platform_wrench: ``(n, 6)`` wrench of the cables on the platform,
+            world frame, force [N] then moment about the platform origin [N m]
+            (``robot.wrench_matrix(q) @ tensions`` for straight cables); NaN
+            for robots that are not platforms.
     """
 
     tensions: FloatArray
@@ -78,22 +118,151 @@ class InverseDynamicsResult(NamedTuple):
     iterations: NDArray[np.int_]
     wrench: FloatArray
     model: str
+    parameters: FloatArray
+    platform_wrench: FloatArray
 
 
-def _cable_model(robot: CableRobot, cable_model: str | CableModelKind | CableModel) -> CableModel:
-    if isinstance(cable_model, CableModel):
-        return cable_model
-    valid = [k.value for k in CableModelKind]
-    name = cable_model.value if isinstance(cable_model, CableModelKind) else cable_model
-    if name == CableModelKind.STRAIGHT.value:
-        return Straight()
-    if name == CableModelKind.CATENARY.value:
-        return Catenary(
-            [c.unit_weight for c in robot.cables],
-            [c.ea for c in robot.cables],
-            names=robot.cable_names,
+class _Cables:
+    """Cable geometry of a batch of a routed robot, as the solvers need it.
+
+    ``jt_attach`` ``(n, S, nv, 3)`` maps a span's force at its far end to
+    generalized forces (the transposed point Jacobian), ``jt_anchor`` the
+    force at its winch-side end. ``span_cable`` maps spans to cables (None
+    when every cable is one span).
+    """
+
+    def __init__(
+        self,
+        anchor: FloatArray,
+        attach: FloatArray,
+        jt_attach: FloatArray,
+        jt_anchor: FloatArray,
+        span_cable: NDArray[np.int_] | None,
+        num_cables: int,
+    ) -> None:
+        self.anchor, self.attach = anchor, attach
+        self.jt_attach, self.jt_anchor = jt_attach, jt_anchor
+        self.span_cable = span_cable
+        self.num_cables = num_cables
+
+    @staticmethod
+    def of(robot: CableRobot, qs: FloatArray) -> _Cables | _PlatformCables:
+        """The geometry of ``qs`` ``(n, nq)``: the platform form where it applies."""
+        if robot.is_platform:
+            return _PlatformCables.of(robot, qs)
+        span = robot._span_geometry(qs, True, False)
+        assert span.j_attach is not None and span.j_anchor is not None
+        return _Cables(
+            span.anchor,
+            span.attach,
+            span.j_attach.transpose(0, 1, 3, 2),
+            span.j_anchor.transpose(0, 1, 3, 2),
+            None if robot.single_span else span.cable,
+            robot.num_cables,
         )
-    raise CableModelError(str(name), valid)
+
+    def take(self, idx: NDArray[np.int_]) -> _Cables:
+        """The samples ``idx``."""
+        return _Cables(
+            self.anchor[idx],
+            self.attach[idx],
+            self.jt_attach[idx],
+            self.jt_anchor[idx],
+            self.span_cable,
+            self.num_cables,
+        )
+
+    def span_parameters(self, p: FloatArray) -> FloatArray:
+        """Per-cable parameters ``(n, m)`` spread to the spans ``(n, S)``."""
+        return p if self.span_cable is None else p[:, self.span_cable]
+
+    def generalized(self, state: CableState) -> FloatArray:
+        """sum_s J_Bs^T F_s + J_As^T F_As: ``(n, nv)``."""
+        return np.asarray(
+            np.einsum("nsvk,nsk->nv", self.jt_attach, state.force)
+            + np.einsum("nsvk,nsk->nv", self.jt_anchor, state.anchor_force)
+        )
+
+    def matrix(self, state: CableState) -> FloatArray:
+        """d(generalized cable forces)/d(parameters): ``(n, nv, m)``."""
+        out = np.einsum("nsvk,nsk->nvs", self.jt_attach, state.dforce) + np.einsum(
+            "nsvk,nsk->nvs", self.jt_anchor, state.danchor_force
+        )
+        if self.span_cable is not None:
+            summed = np.zeros(out.shape[:2] + (self.num_cables,))
+            np.add.at(summed, (slice(None), slice(None), self.span_cable), out)
+            out = summed
+        return np.asarray(out)
+
+    def platform_wrench(self, state: CableState) -> FloatArray:
+        """NaN ``(n, 6)``: a routed robot has no platform."""
+        return np.full((len(self.attach), 6), np.nan)
+
+
+class _PlatformCables:
+    """Cable geometry of a batch of a platform robot.
+
+    Generalized forces of attachment forces F_i are ``J^T [sum F_i;
+    sum lever_i x F_i]`` with J the platform Jacobian ``(n, 6, nv)``; anchors
+    are fixed, so their forces do no work.
+    """
+
+    span_cable = None
+
+    def __init__(
+        self, anchor: FloatArray, attach: FloatArray, skew: FloatArray, jt: FloatArray
+    ) -> None:
+        self.anchor, self.attach = anchor, attach
+        self.skew = skew  # (n, m, 3, 3): [lever_i]x
+        self.jt = jt  # (n, nv, 6)
+
+    @classmethod
+    def of(cls, robot: CableRobot, qs: FloatArray) -> _PlatformCables:
+        geo = robot._platform_geometry(qs, jacobian=True)
+        assert geo.jacobian is not None
+        skew = (geo.lever @ _SKEW).reshape(geo.lever.shape + (3,))
+        anchor = np.broadcast_to(geo.anchor, geo.attach.shape)
+        return cls(anchor, geo.attach, skew, geo.jacobian.transpose(0, 2, 1))
+
+    def take(self, idx: NDArray[np.int_]) -> _PlatformCables:
+        """The samples ``idx``."""
+        return _PlatformCables(self.anchor[idx], self.attach[idx], self.skew[idx], self.jt[idx])
+
+    def span_parameters(self, p: FloatArray) -> FloatArray:
+        """Every cable is one span."""
+        return p
+
+    def cartesian(self, force: FloatArray) -> FloatArray:
+        """Per-cable wrenches ``(n, 6, m)`` of forces ``(n, m, 3)`` at the attachments."""
+        moment = (self.skew @ force[..., None])[..., 0]
+        return np.concatenate([force, moment], axis=2).transpose(0, 2, 1)
+
+    def generalized(self, state: CableState) -> FloatArray:
+        """J^T (sum of the cable wrenches): ``(n, nv)``."""
+        return np.asarray((self.jt @ self.platform_wrench(state)[..., None])[..., 0])
+
+    def matrix(self, state: CableState) -> FloatArray:
+        """d(generalized cable forces)/d(parameters): ``(n, nv, m)``."""
+        return np.asarray(self.jt @ self.cartesian(state.dforce))
+
+    def platform_wrench(self, state: CableState) -> FloatArray:
+        """Wrench of the cables on the platform ``(n, 6)``, about its origin."""
+        return np.asarray(self.cartesian(state.force).sum(axis=2))
+
+
+def _resolve_model(robot: CableRobot, name: str | CableModelKind | CableModel) -> CableModel:
+    key = getattr(name, "value", name)
+    cls = type(name) if isinstance(name, CableModel) else CABLE_MODELS.get(str(key))
+    if cls is not None and not cls.multi_span and not robot.single_span:
+        lengths = {c.name: len(c.route) for c in robot.cables if len(c.route) != 2}
+        first = next(iter(lengths))
+        raise ConfigurationError(
+            f"{robot.name}: the {cls.name!r} cable model needs one free span per cable (2 "
+            f"route frames, anchor and attachment); cable {first!r} runs through "
+            f"{lengths[first]} frames (valid models for routed cables: "
+            f"{', '.join(sorted(k for k, c in CABLE_MODELS.items() if c.multi_span))})"
+        )
+    return cable_model(name, robot.cables)
 
 
 def _bounds(
@@ -102,56 +271,70 @@ def _bounds(
     if tension_bounds is None:
         return robot.tension_bounds
     m = robot.num_cables
-    lo = np.broadcast_to(np.asarray(tension_bounds[0], dtype=float), (m,)).copy()
-    hi = np.broadcast_to(np.asarray(tension_bounds[1], dtype=float), (m,)).copy()
+    try:
+        lo = np.broadcast_to(np.asarray(tension_bounds[0], dtype=float), (m,)).copy()
+        hi = np.broadcast_to(np.asarray(tension_bounds[1], dtype=float), (m,)).copy()
+    except (TypeError, ValueError, IndexError):
+        raise TensionBoundsError(
+            f"{robot.name}: tension_bounds must be (t_min, t_max), each a number or {m} numbers "
+            f"[N]; got {tension_bounds!r}"
+        ) from None
+    bad = np.isnan(lo) | np.isnan(hi) | (lo > hi) | (lo < 0) | np.isinf(lo)
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise TensionBoundsError(
+            f"{robot.name}: cable {robot.cable_names[i]!r}: t_min = {lo[i]} N > t_max = "
+            f"{hi[i]} N or not valid; valid: 0 <= t_min <= t_max, t_min finite"
+            if lo[i] > hi[i]
+            else f"{robot.name}: cable {robot.cable_names[i]!r}: bounds ({lo[i]}, {hi[i]}) N are "
+            "not valid; valid: 0 <= t_min <= t_max, t_min finite"
+        )
     return lo, hi
 
 
-class _Geometry(NamedTuple):
-    anchor: FloatArray  # (n, m, 3)
-    attach: FloatArray  # (n, m, 3)
-    j_anchor: FloatArray  # (n, m, 3, nv)
-    j_attach: FloatArray  # (n, m, 3, nv)
-
-
-def _geometry(robot: CableRobot, qs: FloatArray) -> _Geometry:
-    """End points and their point Jacobians (LOCAL_WORLD_ALIGNED) of each cable's span."""
-    for c in robot.cables:
-        if len(c.route) != 2:
+def _check_inputs(
+    robot: CableRobot, q: ArrayLike, v: ArrayLike, a: ArrayLike
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    qs, _ = robot.check_configuration(q)
+    n = len(qs)
+    out = []
+    for x, what in ((v, "v"), (a, "a")):
+        if np.ndim(x) == 0:  # a scalar (0 at rest) for every joint and sample
+            x = np.full(robot.nv, x, dtype=float) if isinstance(x, (int, float)) else x
+        arr, _ = robot.check_velocity(x, what)
+        if len(arr) == 1 and n > 1:
+            arr = np.broadcast_to(arr, (n, robot.nv))
+        if len(arr) != n:
             raise ConfigurationError(
-                f"{robot.name}: cable {c.name!r} runs through {len(c.route)} frames; the "
-                "catenary and per-span models need one free span (2 route frames, anchor and "
-                "attachment)"
+                f"{robot.name}: q, v and a must have the same number of samples (or v, a one); "
+                f"q has {n} and {what} {len(arr)}"
             )
-    ids_a = [robot.frame_id(c.route[0]) for c in robot.cables]
-    ids_b = [robot.frame_id(c.route[-1]) for c in robot.cables]
-    n, m, nv = len(qs), robot.num_cables, robot.nv
-    A, B = np.empty((n, m, 3)), np.empty((n, m, 3))
-    JA, JB = np.empty((n, m, 3, nv)), np.empty((n, m, 3, nv))
+        out.append(arr)
+    return qs, out[0], out[1]
+
+
+def _rnea(robot: CableRobot, qs: FloatArray, vs: FloatArray, acc: FloatArray) -> FloatArray:
     model, data = robot.model, robot.data
-    for k, q in enumerate(qs):
-        pin.computeJointJacobians(model, data, q)
-        pin.updateFramePlacements(model, data)
-        for i, (fa, fb) in enumerate(zip(ids_a, ids_b)):
-            A[k, i] = data.oMf[fa].translation
-            B[k, i] = data.oMf[fb].translation
-            JA[k, i] = pin.getFrameJacobian(model, data, fa, pin.LOCAL_WORLD_ALIGNED)[:3]
-            JB[k, i] = pin.getFrameJacobian(model, data, fb, pin.LOCAL_WORLD_ALIGNED)[:3]
-    return _Geometry(A, B, JA, JB)
+    out = np.empty((len(qs), robot.nv))
+    for k in range(len(qs)):
+        out[k] = pin.rnea(model, data, qs[k], vs[k], acc[k])
+    return out
 
 
-def _generalized(geo: _Geometry, force: FloatArray, anchor_force: FloatArray) -> FloatArray:
-    """sum_i J_Bi^T F_i + J_Ai^T F_Ai for per-cable forces ``(n, m, 3)``: ``(n, nv)``."""
-    return np.einsum("nmkv,nmk->nv", geo.j_attach, force) + np.einsum(
-        "nmkv,nmk->nv", geo.j_anchor, anchor_force
-    )
-
-
-def _wrench_matrix(geo: _Geometry, dforce: FloatArray, danchor: FloatArray) -> FloatArray:
-    """d(generalized cable forces)/d parameters: ``(n, nv, m)``."""
-    return np.einsum("nmkv,nmk->nvm", geo.j_attach, dforce) + np.einsum(
-        "nmkv,nmk->nvm", geo.j_anchor, danchor
-    )
+def _start_parameters(
+    start: InverseDynamicsResult | ArrayLike | None, n: int, m: int
+) -> FloatArray | None:
+    if start is None:
+        return None
+    p = start.parameters if isinstance(start, InverseDynamicsResult) else start
+    try:
+        arr = np.broadcast_to(np.asarray(p, dtype=float), (n, m))
+    except (TypeError, ValueError):
+        raise ConfigurationError(
+            f"start must be an InverseDynamicsResult or parameters of shape ({m},) or ({n}, {m}); "
+            f"got shape {np.shape(p)}"
+        ) from None
+    return np.array(arr)
 
 
 def inverse_dynamics(
@@ -162,6 +345,7 @@ def inverse_dynamics(
     cable_model: str | CableModelKind | CableModel = "straight",
     tension_bounds: tuple[ArrayLike, ArrayLike] | None = None,
     *,
+    start: InverseDynamicsResult | ArrayLike | None = None,
     tol: float = CATENARY_TOL,
     max_iterations: int = 50,
 ) -> InverseDynamicsResult:
@@ -172,83 +356,327 @@ def inverse_dynamics(
         q: Configurations ``(nq,)`` or ``(n, nq)`` [m, rad].
         v: Velocities ``(nv,)`` or ``(n, nv)`` [m/s, rad/s].
         a: Accelerations ``(nv,)`` or ``(n, nv)`` [m/s^2, rad/s^2].
-        cable_model: ``"straight"``, ``"catenary"`` (from the spec's unit
-            weight and EA), a :class:`CableModelKind` or a
+        cable_model: A name of ``CABLE_MODELS`` (``"straight"``, ``"elastic"``,
+            ``"catenary"``; built from the spec's cable parameters), a
+            :class:`CableModelKind` or a
             :class:`~cablekit.kinematics.cables.CableModel` instance.
         tension_bounds: ``(t_min, t_max)`` [N], scalars or ``(m,)``; ``None``
-            uses the spec's bounds. For the catenary, t_min bounds H and
-            t_max the anchor-end tension.
-        tol: Relative equilibrium tolerance of the catenary solve [-].
+            uses the spec's bounds. Both bound the tension at both ends.
+        start: A previous result (or its ``parameters``, ``(m,)`` or
+            ``(n, m)`` [N]) to start the nonlinear solves from; samples
+            whose start is not usable start from the straight-line solution.
+        tol: Relative equilibrium tolerance of the nonlinear solves [-].
         max_iterations: Newton / sequential-QP iterations per sample.
 
     Returns:
         An :class:`InverseDynamicsResult` (leading axis n = 1 for one pose).
 
     Raises:
-        ConfigurationError: q, v or a of the wrong shape or with NaN/inf.
+        ConfigurationError: q, v or a of the wrong shape or with NaN/inf; a
+            model that needs single-span cables on a routed robot.
         CableModelError: An unknown cable model name (lists the valid ones).
-        TensionBoundsError: Bounds with t_min > t_max.
-        CatenaryError: A catenary with impossible input (e.g. a vertical cable).
+        TensionBoundsError: Bounds with t_min > t_max or NaN.
     """
-    model = _cable_model(robot, cable_model)
-    qs, _ = robot.check_configuration(q)
-    vs, _ = robot.check_velocity(v)
-    acc, _ = robot.check_velocity(a, "a")
-    if not (len(qs) == len(vs) == len(acc)):
-        raise ConfigurationError(
-            f"{robot.name}: q, v and a must have the same number of samples; got "
-            f"{len(qs)}, {len(vs)} and {len(acc)}"
-        )
+    model = _resolve_model(robot, cable_model)
+    qs, vs, acc = _check_inputs(robot, q, v, a)
     lo, hi = _bounds(robot, tension_bounds)
-    distributor = TensionDistributor(robot.num_cables, lo, hi, cable_names=robot.cable_names)
-    tau = robot.rnea(qs, vs, acc)
-    geo = _geometry(robot, qs)
+    n, m = len(qs), robot.num_cables
+    p_start = _start_parameters(start, n, m)
+    tau = _rnea(robot, qs, vs, acc)
+    cables = _Cables.of(robot, qs)
     scale = np.linalg.norm(tau, axis=1)
     scale = np.where(scale > 0, scale, 1.0)
-
-    # straight-line solution: linear in the tensions
-    straight = Straight()
-    st = straight.state(geo.anchor, geo.attach, np.ones(qs.shape[0:1] + (robot.num_cables,)))
-    W = _wrench_matrix(geo, st.dforce, st.danchor_force)
-    sol = distributor.solve(W, tau)
-    if isinstance(model, Straight):
-        final = straight.state(geo.anchor, geo.attach, sol.tensions)
-        res = _generalized(geo, final.force, final.anchor_force) - tau
-        return InverseDynamicsResult(
-            tensions=final.tension,
-            anchor_tensions=final.anchor_tension,
-            horizontal=final.horizontal,
-            lengths=final.length,
-            unstretched=final.unstretched,
-            feasible=sol.feasible,
-            reason=list(sol.reason),
-            residual=np.linalg.norm(res, axis=1) / scale,
-            iterations=np.zeros(len(qs), dtype=int),
-            wrench=tau,
-            model=model.name,
+    unit = _STRAIGHT.state(cables.anchor, cables.attach, 1.0)
+    Wg = cables.matrix(unit)
+    t_lin, ok_lin, why_lin = _linear_solve(robot, Wg, tau, scale, lo, hi, unit.valid)
+    if model.linear and isinstance(model, Straight):
+        per_span = model if cables.span_cable is None else model.for_spans(cables.span_cable)
+        state = per_span.scaled(unit, cables.span_parameters(t_lin))
+        out = _finish(
+            robot, model, cables, tau, scale, t_lin, ok_lin, why_lin, np.zeros(n, int), state
         )
-    square = robot.num_cables == robot.nv
-    if square:
-        return _newton(robot, model, geo, tau, sol.tensions, lo, hi, tol, max_iterations)
+        if state.anchor_tension is state.tension:
+            return out
+        # a model whose anchor-end tension differs: the bounds hold there too
+        extra: dict[int, str] = {}
+        inside = _bound_check(robot, out.tensions, out.anchor_tensions, lo, hi, out.feasible, extra)
+        reason = [extra.get(k, why) for k, why in enumerate(out.reason)]
+        return out._replace(feasible=out.feasible & inside, reason=reason)
+    if m == robot.nv:
+        return _newton(
+            robot, model, cables, tau, scale, t_lin, p_start, lo, hi, tol, max_iterations
+        )
     return _sequential_qp(
-        robot, model, geo, tau, sol.tensions, distributor, lo, hi, tol, max_iterations
+        robot, model, cables, tau, scale, t_lin, p_start, lo, hi, tol, max_iterations
     )
 
 
-def _start(model: CableModel, geo: _Geometry, tensions: FloatArray) -> FloatArray:
-    """Model parameters from straight-line tensions (positive, so the catenary exists)."""
-    p = model.parameter_from_tension(geo.anchor, geo.attach, tensions)
-    floor = 1e-3 * np.maximum(np.abs(p).mean(axis=1, keepdims=True), 1.0)
-    return np.maximum(p, floor)
+def _linear_solve(
+    robot: CableRobot,
+    Wg: FloatArray,
+    tau: FloatArray,
+    scale: FloatArray,
+    lo: FloatArray,
+    hi: FloatArray,
+    valid: BoolArray,
+) -> tuple[FloatArray, BoolArray, dict[int, str]]:
+    """Straight-cable tensions: one solve (m = nv) or the bounded QP (m > nv).
+
+    Returns the tensions ``(n, m)`` (NaN where no tensions balance tau),
+    which samples are feasible, and the reasons of the others.
+    """
+    n, nv, m = Wg.shape
+    reasons: dict[int, str] = {}
+    good = valid.all(axis=1) if valid.ndim == 2 else np.ones(n, dtype=bool)
+    for k in np.flatnonzero(~good):
+        reasons[int(k)] = _degenerate_reason(robot, valid[k])
+    if m == nv:
+        t = np.full((n, m), np.nan)
+        idx = np.flatnonzero(good)
+        if idx.size:
+            # one LU solve per sample; exactly singular matrices are filtered
+            # first (np.linalg.solve would fail the whole stack on one)
+            regular = idx if n == 1 else idx[np.linalg.slogdet(Wg[idx])[0] != 0]
+            try:
+                t[regular] = np.linalg.solve(Wg[regular], tau[regular][..., None])[..., 0]
+            except np.linalg.LinAlgError:
+                regular = regular[:0]
+            res = np.linalg.norm(np.einsum("nvm,nm->nv", Wg[idx], t[idx]) - tau[idx], axis=1)
+            singular = idx[~(res <= LINEAR_TOL * scale[idx])]
+            t[singular] = np.nan
+            for k in singular:
+                reasons[int(k)] = _singular_reason(robot)
+        feasible = good & np.isfinite(t).all(axis=1)
+        feasible &= _bound_check(robot, t, t, lo, hi, feasible, reasons)
+        return t, feasible, reasons
+    t = np.full((n, m), np.nan)
+    feasible = np.zeros(n, dtype=bool)
+    idx = np.flatnonzero(good)
+    if idx.size:
+        dist = TensionDistributor(m, lo, hi, cable_names=robot.cable_names)
+        sol = dist.solve(Wg[idx], tau[idx])
+        t[idx] = sol.tensions
+        feasible[idx] = sol.feasible
+        for j in np.flatnonzero(~sol.feasible):
+            reasons[int(idx[j])] = sol.reason[j]
+            if not np.isfinite(sol.residual[j]) or sol.residual[j] > LINEAR_TOL:
+                t[idx[j]] = np.nan
+    return t, feasible, reasons
 
 
-def _limits(
-    model: CableModel, geo: _Geometry, p: FloatArray, scale: FloatArray
+def _degenerate_reason(robot: CableRobot, valid: BoolArray) -> str:
+    i = int(np.argmin(valid))
+    name = robot.cable_names[i] if valid.size == robot.num_cables else f"span {i}"
+    return f"cable {name!r} has coinciding ends at this pose; its direction is undefined"
+
+
+def _singular_reason(robot: CableRobot) -> str:
+    return (
+        "the cable wrench matrix is singular at this pose: no tensions balance the wrench "
+        f"({robot.name})"
+    )
+
+
+def _bound_check(
+    robot: CableRobot,
+    t_attach: FloatArray,
+    t_anchor: FloatArray,
+    lo: FloatArray,
+    hi: FloatArray,
+    candidates: BoolArray,
+    reasons: dict[int, str],
+) -> BoolArray:
+    """Which samples keep both ends within the bounds; reasons for those that don't."""
+    lo_tol = lo - BOUND_TOL * np.maximum(1.0, np.abs(lo))
+    hi_tol = hi + BOUND_TOL * np.maximum(1.0, np.abs(np.where(np.isfinite(hi), hi, 0.0)))
+    inside = ((t_attach >= lo_tol) & (t_attach <= hi_tol)).all(axis=1)
+    if t_anchor is not t_attach:
+        inside &= ((t_anchor >= lo_tol) & (t_anchor <= hi_tol)).all(axis=1)
+    outside = candidates & ~inside
+    if outside.any():
+        for k in np.flatnonzero(outside):
+            reasons[int(k)] = _bound_reason(robot, t_attach[k], t_anchor[k], lo, hi)
+    return np.asarray(inside)
+
+
+def _bound_reason(
+    robot: CableRobot, t_attach: FloatArray, t_anchor: FloatArray, lo: FloatArray, hi: FloatArray
+) -> str:
+    names = robot.cable_names
+    ends = (("attachment", t_attach), ("anchor", t_anchor))
+    worst, text = -math.inf, ""
+    for end, t in ends:
+        for i in range(len(t)):
+            if lo[i] - t[i] > worst:
+                worst = lo[i] - t[i]
+                text = (
+                    f"cable {names[i]!r}: {end} tension {t[i]:.6g} N, below its minimum "
+                    f"{lo[i]:.6g} N"
+                )
+            if t[i] - hi[i] > worst:
+                worst = t[i] - hi[i]
+                text = (
+                    f"cable {names[i]!r}: {end} tension {t[i]:.6g} N, above its maximum "
+                    f"{hi[i]:.6g} N"
+                )
+    return text + " (outside the wrench-feasible workspace)"
+
+
+def _finish(
+    robot: CableRobot,
+    model: CableModel,
+    cables: _Cables | _PlatformCables,
+    tau: FloatArray,
+    scale: FloatArray,
+    p: FloatArray,
+    feasible: BoolArray,
+    reasons: dict[int, str],
+    iterations: NDArray[np.int_],
+    state: CableState | None = None,
+) -> InverseDynamicsResult:
+    """The result of parameters ``p`` (NaN rows: no solution); ``state`` if known."""
+    solved = np.isfinite(p).all(axis=1)
+    if state is None:
+        per_span = model if cables.span_cable is None else model.for_spans(cables.span_cable)
+        state = per_span.state(cables.anchor, cables.attach, cables.span_parameters(p))
+    residual = np.full(len(p), np.nan)
+    if solved.any():
+        res = cables.generalized(state) - tau
+        residual = np.where(solved, np.linalg.norm(res, axis=1) / scale, np.nan)
+    tension, anchor_tension = (
+        _per_cable(cables, state.tension, first=False),
+        _per_cable(cables, state.anchor_tension, first=True),
+    )
+    reason = [""] * len(p)
+    for k, why in reasons.items():
+        reason[k] = why
+    return InverseDynamicsResult(
+        tensions=tension,
+        anchor_tensions=anchor_tension,
+        horizontal=_per_cable(cables, state.horizontal, first=False),
+        lengths=_sum_spans(cables, state.length),
+        unstretched=_sum_spans(cables, state.unstretched),
+        feasible=feasible & solved,
+        reason=reason,
+        residual=residual,
+        iterations=iterations,
+        wrench=tau,
+        model=model.name,
+        parameters=p,
+        platform_wrench=cables.platform_wrench(state),
+    )
+
+
+def _per_cable(cables: _Cables | _PlatformCables, values: FloatArray, first: bool) -> FloatArray:
+    """Per-span values ``(n, S)`` at each cable's winch span (first) or far span (last)."""
+    if cables.span_cable is None:
+        return values
+    ends = np.r_[np.flatnonzero(np.diff(cables.span_cable)) + 1, len(cables.span_cable)]
+    starts = np.r_[0, ends[:-1]]
+    return values[:, starts if first else ends - 1]
+
+
+def _sum_spans(cables: _Cables | _PlatformCables, values: FloatArray) -> FloatArray:
+    if cables.span_cable is None:
+        return values
+    out = np.zeros((len(values), cables.num_cables))
+    np.add.at(out, (slice(None), cables.span_cable), values)
+    return out
+
+
+def _initial(
+    model: CableModel,
+    cables: _Cables | _PlatformCables,
+    t_lin: FloatArray,
+    p_start: FloatArray | None,
+    lo: FloatArray,
 ) -> tuple[FloatArray, FloatArray]:
-    """Per-sample parameter floor ``(n, m)`` (a catenary exists above it) and cap ``(n,)``."""
-    floor = model.minimum_parameter(geo.anchor, geo.attach)
-    cap = 1e4 * (scale + np.abs(p).max(axis=1))
-    return floor, cap
+    """Start parameters ``(n, m)`` and the per-cable floor below which a cable is slack."""
+    floor = model.minimum_parameter(cables.anchor, cables.attach)
+    p = model.parameter_from_tension(cables.anchor, cables.attach, np.maximum(t_lin, lo))
+    size = np.nanmax(np.abs(p), axis=1, initial=0.0, keepdims=True) if p.size else p
+    p = np.maximum(p, np.maximum(2.5 * floor, 1e-3 * np.maximum(size, 1.0)))
+    if p_start is not None:
+        usable = (np.isfinite(p_start) & (p_start > 2.0 * floor)).all(axis=1)
+        p = np.where(usable[:, None], p_start, p)
+    return p, floor
+
+
+def _newton(
+    robot: CableRobot,
+    model: CableModel,
+    cables: _Cables | _PlatformCables,
+    tau: FloatArray,
+    scale: FloatArray,
+    t_lin: FloatArray,
+    p_start: FloatArray | None,
+    lo: FloatArray,
+    hi: FloatArray,
+    tol: float,
+    max_iterations: int,
+) -> InverseDynamicsResult:
+    """Square robot: damped Newton on r(p) = 0, every sample on its own."""
+    n = len(tau)
+    p, floor = _initial(model, cables, t_lin, p_start, lo)
+    converged = np.zeros(n, dtype=bool)
+    iterations = np.zeros(n, dtype=int)
+    reasons: dict[int, str] = {}
+    failed = ~np.isfinite(p).all(axis=1)
+    for k in np.flatnonzero(failed):
+        reasons[int(k)] = _degenerate_reason(robot, np.isfinite(p[k]))
+    active = ~failed
+    cap = 1e4 * (scale + np.nan_to_num(np.abs(t_lin), nan=0.0).max(axis=1, initial=0.0))
+    for _ in range(max_iterations + 1):
+        idx = np.flatnonzero(active)
+        if idx.size == 0:
+            break
+        sub = cables.take(idx)
+        state = model.state(sub.anchor, sub.attach, sub.span_parameters(p[idx]))
+        bad = ~state.valid.all(axis=1)
+        r = sub.generalized(state) - tau[idx]
+        err = np.linalg.norm(r, axis=1)
+        done = ~bad & (err <= tol * scale[idx])
+        converged[idx[done]] = True
+        stop = bad | (~done & (iterations[idx] >= max_iterations))
+        for k in idx[bad]:
+            reasons[int(k)] = _stall_reason(
+                robot, p[k], floor[k], t_lin[k], "an invalid cable state"
+            )
+        active[idx[done | stop]] = False
+        go = ~(done | stop)
+        if not go.any():
+            break
+        idx, r = idx[go], r[go]
+        J = sub.take(np.flatnonzero(go)).matrix(_take_state(state, go))
+        sign, _ = np.linalg.slogdet(J)
+        singular = sign == 0
+        step = np.zeros_like(r)
+        if (~singular).any():
+            step[~singular] = -np.linalg.solve(J[~singular], r[~singular][..., None])[..., 0]
+        singular |= ~np.isfinite(step).all(axis=1)
+        for k in idx[singular]:
+            reasons[int(k)] = _singular_reason(robot)
+        active[idx[singular]] = False
+        idx, step = idx[~singular], step[~singular]
+        new, slack = _damped(p[idx], step, floor[idx], cap[idx])
+        p[idx] = new
+        iterations[idx] += 1
+        for k in idx[slack]:
+            reasons[int(k)] = _stall_reason(robot, p[k], floor[k], t_lin[k], "")
+        active[idx[slack]] = False
+    for k in np.flatnonzero(~converged):
+        if int(k) not in reasons:
+            reasons[int(k)] = (
+                f"no equilibrium found after {iterations[k]} Newton iterations; "
+                + _stall_reason(robot, p[k], floor[k], t_lin[k], "")
+            )
+    return _converged_result(
+        robot, model, cables, tau, scale, p, converged, reasons, iterations, lo, hi
+    )
+
+
+def _take_state(state: CableState, mask: BoolArray) -> CableState:
+    return CableState(*(x[mask] for x in state))
 
 
 def _damped(
@@ -257,12 +685,12 @@ def _damped(
     """Damped step ``p + alpha step`` (alpha <= 1) that keeps p above the floor.
 
     A step that would cross the floor is shortened so the parameter moves at
-    most 90 % of the way down to the floor. A sample stops (flag True) when a
-    parameter falls below twice the floor (the cable goes slack: for a
-    catenary w l / 2H > 150) or passes ``cap``.
+    most 90 % of the way down to it. A sample stops (flag True) when a
+    parameter falls below twice the floor (the cable goes slack) or passes ``cap``.
     """
     room = p - floor
-    ratio = np.where(step < 0, 0.9 * room / np.where(step < 0, -step, 1.0), np.inf)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(step < 0, 0.9 * room / np.where(step < 0, -step, 1.0), np.inf)
     alpha = np.minimum(1.0, ratio.min(axis=1))
     new = p + alpha[:, None] * step
     slack = (new < 2.0 * floor).any(axis=1)
@@ -270,194 +698,101 @@ def _damped(
     return new, slack | diverged
 
 
-def _divergence(
-    names: Sequence[str], p: FloatArray, floor: FloatArray, t_straight: FloatArray
+def _stall_reason(
+    robot: CableRobot, p: FloatArray, floor: FloatArray, t_lin: FloatArray, what: str
 ) -> str:
     """Name the cable that made a solve fail (negative straight-line tension, else slack)."""
-    k = int(np.argmin(t_straight))
-    if t_straight[k] < 0:
+    names = robot.cable_names
+    lead = f"{what}: " if what else ""
+    finite = np.isfinite(t_lin)
+    if finite.all() and t_lin.min() < 0:
+        k = int(np.argmin(t_lin))
         return (
-            f"cable {names[k]!r} goes slack (the straight-line model needs {t_straight[k]:.6g} N "
-            "there, and the catenary solve found no equilibrium with every cable taut): "
-            "outside the wrench-feasible workspace"
+            f"{lead}cable {names[k]!r} goes slack (the straight-line model needs "
+            f"{t_lin[k]:.6g} N there, and the catenary solve found no equilibrium with every "
+            "cable taut): outside the wrench-feasible workspace"
         )
-    i = int(np.argmin(p / np.maximum(floor, 1e-300)))
-    if p[i] < 2.0 * floor[i]:
+    with np.errstate(invalid="ignore", divide="ignore"):
+        i = int(np.nanargmin(p / np.maximum(floor, 1e-300))) if np.isfinite(p).any() else 0
+    if np.isfinite(p[i]) and p[i] < 2.0 * floor[i]:
         return (
-            f"cable {names[i]!r} goes slack (its parameter is driven down to {p[i]:.6g} N): no "
-            "equilibrium with every cable taut (outside the wrench-feasible workspace)"
+            f"{lead}cable {names[i]!r} goes slack (its chord tension is driven down to "
+            f"{p[i]:.6g} N): no equilibrium with every cable taut (outside the wrench-feasible "
+            "workspace)"
         )
-    j = int(np.argmax(p))
+    j = int(np.nanargmax(np.abs(p))) if np.isfinite(p).any() else 0
     return (
-        f"cable {names[j]!r} needs an unbounded tension ({p[j]:.6g} N and growing): no "
+        f"{lead}cable {names[j]!r} needs an unbounded tension ({p[j]:.6g} N and growing): no "
         "equilibrium with every cable taut (outside the wrench-feasible workspace)"
     )
 
 
-def _bound_reason(
-    names: Sequence[str],
-    horizontal: FloatArray,
-    anchor: FloatArray,
-    lo: FloatArray,
-    hi: FloatArray,
-) -> str:
-    """Reason for the worst bound violation of one sample ("" if none)."""
-    tol_lo = 1e-9 * np.maximum(1.0, np.abs(lo))
-    tol_hi = 1e-9 * np.maximum(1.0, np.abs(np.nan_to_num(hi, posinf=0.0)))
-    below = lo - tol_lo - horizontal
-    above = anchor - hi - tol_hi
-    if below.max() <= 0 and above.max() <= 0:
-        return ""
-    if below.max() >= above.max():
-        i = int(np.argmax(below))
-        return (
-            f"cable {names[i]!r}: horizontal tension {horizontal[i]:.6g} N, below its minimum "
-            f"{lo[i]:.6g} N (outside the wrench-feasible workspace)"
-        )
-    i = int(np.argmax(above))
-    return (
-        f"cable {names[i]!r}: anchor tension {anchor[i]:.6g} N, above its maximum "
-        f"{hi[i]:.6g} N (outside the wrench-feasible workspace)"
-    )
-
-
-def _result(
+def _converged_result(
     robot: CableRobot,
     model: CableModel,
-    geo: _Geometry,
+    cables: _Cables | _PlatformCables,
     tau: FloatArray,
+    scale: FloatArray,
     p: FloatArray,
     converged: BoolArray,
-    reasons: list[str],
+    reasons: dict[int, str],
     iterations: NDArray[np.int_],
     lo: FloatArray,
     hi: FloatArray,
 ) -> InverseDynamicsResult:
-    state = model.state(geo.anchor, geo.attach, p)
-    res = _generalized(geo, state.force, state.anchor_force) - tau
-    scale = np.linalg.norm(tau, axis=1)
-    residual = np.linalg.norm(res, axis=1) / np.where(scale > 0, scale, 1.0)
-    feasible = converged.copy()
-    # a failed solve has no meaningful tensions: NaN, never a plausible-looking number
-    failed = ~converged[:, None]
-    state = state._replace(
-        **{
-            f: np.where(failed, np.nan, getattr(state, f))
-            for f in ("tension", "anchor_tension", "horizontal", "length", "unstretched")
-        }
-    )
-    for k in range(len(p)):
-        if not feasible[k]:
-            continue
-        why = _bound_reason(robot.cable_names, state.horizontal[k], state.anchor_tension[k], lo, hi)
-        if why:
-            feasible[k] = False
-            reasons[k] = why
-    return InverseDynamicsResult(
-        tensions=state.tension,
-        anchor_tensions=state.anchor_tension,
-        horizontal=state.horizontal,
-        lengths=state.length,
-        unstretched=state.unstretched,
-        feasible=feasible,
-        reason=reasons,
-        residual=residual,
-        iterations=iterations,
-        wrench=tau,
-        model=model.name,
-    )
+    """Result of a nonlinear solve: NaN where it failed, bounds checked at both ends."""
+    p = np.where(converged[:, None], p, np.nan)
+    out = _finish(robot, model, cables, tau, scale, p, converged.copy(), reasons, iterations)
+    extra: dict[int, str] = {}
+    inside = _bound_check(robot, out.tensions, out.anchor_tensions, lo, hi, out.feasible, extra)
+    reason = list(out.reason)
+    for k, why in extra.items():
+        reason[k] = why
+    return out._replace(feasible=out.feasible & inside, reason=reason)
 
 
-def _take_step(
-    robot: CableRobot,
-    p: FloatArray,
-    idx: NDArray[np.int_],
-    start: FloatArray,
-    step: FloatArray,
-    floor: FloatArray,
-    cap: FloatArray,
-    t_straight: FloatArray,
-    reasons: list[str],
-    active: BoolArray,
-) -> None:
-    """Damped step from ``start`` for samples ``idx`` into ``p``, in place.
-
-    A sample whose step cannot keep its unknowns within (floor, cap) stops:
-    it leaves ``active`` with the reason :func:`_divergence` gives (slack or divergence).
-    """
-    p[idx], stop = _damped(start, step, floor[idx], cap[idx])
-    for k in idx[stop].tolist():
-        reasons[k] = _divergence(robot.cable_names, p[k], floor[k], t_straight[k])
-    active[idx[stop]] = False
-
-
-def _newton(
-    robot: CableRobot,
+def _curvature(
     model: CableModel,
-    geo: _Geometry,
-    tau: FloatArray,
-    t_straight: FloatArray,
+    cables: _Cables | _PlatformCables,
+    state: CableState,
+    J: FloatArray,
+    p: FloatArray,
+    Wy: FloatArray,
     lo: FloatArray,
     hi: FloatArray,
-    tol: float,
-    max_iterations: int,
-) -> InverseDynamicsResult:
-    """Square robot: Newton on r(p) = 0, all samples at once (damped to keep p > 0)."""
-    n = len(tau)
-    p = _start(model, geo, t_straight)
-    scale = np.maximum(np.linalg.norm(tau, axis=1), 1e-300)
-    floor, cap = _limits(model, geo, p, scale)
-    active = np.ones(n, dtype=bool)
-    converged = np.zeros(n, dtype=bool)
-    iterations = np.zeros(n, dtype=int)
-    reasons = [""] * n
-    for _ in range(max_iterations + 1):
-        idx = np.flatnonzero(active)
-        if idx.size == 0:
-            break
-        sub = _Geometry(*(x[idx] for x in geo))
-        state = model.state(sub.anchor, sub.attach, p[idx])
-        r = _generalized(sub, state.force, state.anchor_force) - tau[idx]
-        done = np.linalg.norm(r, axis=1) <= tol * scale[idx]
-        converged[idx[done]] = True
-        active[idx[done]] = False
-        go = ~done & (iterations[idx] < max_iterations)
-        active[idx[~done & ~go]] = False
-        if not go.any():
-            break
-        idx, r = idx[go], r[go]
-        J = _wrench_matrix(
-            _Geometry(*(x[idx] for x in geo)),
-            state.dforce[go],
-            state.danchor_force[go],
-        )
-        cond = np.linalg.cond(J)
-        singular = ~(cond < 1e14)
-        for k in idx[singular]:
-            reasons[int(k)] = "the cable wrench matrix is singular at this pose; " + _divergence(
-                robot.cable_names, p[k], floor[k], t_straight[k]
-            )
-        active[idx[singular]] = False
-        idx, r, J = idx[~singular], r[~singular], J[~singular]
-        step = -np.linalg.solve(J, r[..., None])[..., 0]
-        _take_step(robot, p, idx, p[idx], step, floor, cap, t_straight, reasons, active)
-        iterations[idx] += 1
-    for k in np.flatnonzero(~converged):
-        if not reasons[k]:
-            reasons[k] = (
-                f"no equilibrium found after {iterations[k]} Newton iterations; "
-                + _divergence(robot.cable_names, p[k], floor[k], t_straight[k])
-            )
-    return _result(robot, model, geo, tau, p, converged, reasons, iterations, lo, hi)
+) -> FloatArray:
+    """Diagonal of the Lagrangian Hessian in y (1 + c_i / g_i^2), clipped to [0.1, 10].
+
+    Each cable's force depends on its own parameter only, so the Hessian of
+    L = sum T_i^2 / 2 + lambda . r is diagonal in p: g_i^2 + T_i g_i' + lambda . dJ_i/dp_i,
+    with the derivatives along p by one forward difference and lambda the
+    multiplier of the free cables' least-squares stationarity (T_F = -Wy_F^T lambda).
+    With it the sequential QPs converge quadratically instead of linearly.
+    """
+    h = 1e-6 * np.maximum(np.abs(p), 1.0)
+    ahead = model.state(cables.anchor, cables.attach, p + h)
+    dJ = (cables.matrix(ahead) - J) / h[:, None, :]
+    g = state.dtension
+    dg = (ahead.dtension - g) / h
+    T, TA = state.tension, state.anchor_tension
+    free = (T > lo) & (TA > lo) & (T < hi) & (TA < hi)
+    Wf = Wy * free[:, None, :]
+    M = np.einsum("nkm,njm->nkj", Wf, Wy)
+    M += 1e-12 * np.trace(M, axis1=1, axis2=2)[:, None, None] * np.eye(M.shape[1])
+    lam = -np.linalg.solve(M, np.einsum("nkm,nm->nk", Wf, T)[..., None])[..., 0]
+    c = T * dg + np.einsum("nk,nkm->nm", lam, dJ)
+    weight = np.clip(1.0 + c / (g * g), 0.1, 10.0)
+    return np.where(np.isfinite(weight), weight, 1.0)
 
 
 def _sequential_qp(
     robot: CableRobot,
     model: CableModel,
-    geo: _Geometry,
+    cables: _Cables | _PlatformCables,
     tau: FloatArray,
-    t_straight: FloatArray,
-    distributor: TensionDistributor,
+    scale: FloatArray,
+    t_lin: FloatArray,
+    p_start: FloatArray | None,
     lo: FloatArray,
     hi: FloatArray,
     tol: float,
@@ -466,63 +801,126 @@ def _sequential_qp(
     """Redundant robot: sequential QPs in y = linearised attachment tensions.
 
     At iterate p the QP is min ||y||^2 s.t. W (y - T_B)/g = -r, with
-    y = T_B + g dp, g = dT_B/dp, and the bounds p + dp >= t_min,
-    T_A + g_A dp <= t_max mapped to bounds on y.
+    y = T_B + g dp, g = dT_B/dp, and the bounds t_min <= T_B + g dp,
+    T_A + g_A dp <= t_max at both ends mapped to bounds on y. A step that
+    raises the equilibrium residual is halved (backtracking on ||r||, at
+    most :data:`MAX_HALVINGS` times), so the iteration cannot circle.
     """
-    n = len(tau)
-    p = _start(model, geo, np.maximum(t_straight, lo))
-    scale = np.maximum(np.linalg.norm(tau, axis=1), 1e-300)
-    floor, cap = _limits(model, geo, p, scale)
-    active = np.ones(n, dtype=bool)
+    n, m = len(tau), robot.num_cables
+    p, floor = _initial(model, cables, t_lin, p_start, lo)
     converged = np.zeros(n, dtype=bool)
     iterations = np.zeros(n, dtype=int)
-    reasons = [""] * n
+    reasons: dict[int, str] = {}
+    failed = ~np.isfinite(p).all(axis=1)
+    for k in np.flatnonzero(failed):
+        reasons[int(k)] = _degenerate_reason(robot, np.isfinite(p[k]))
+    active = ~failed
     last_step = np.full(n, np.inf)
-    for _ in range(max_iterations + 1):
+    base, direction = p.copy(), np.zeros_like(p)
+    base_err = np.full(n, np.inf)
+    alpha = np.ones(n)
+    cap = 1e4 * (scale + np.nan_to_num(np.abs(t_lin), nan=0.0).max(axis=1, initial=0.0))
+    dist = TensionDistributor(m, lo, hi, cable_names=robot.cable_names)
+    for _ in range(max_iterations * (MAX_HALVINGS + 1) + 1):
         idx = np.flatnonzero(active)
         if idx.size == 0:
             break
-        sub = _Geometry(*(x[idx] for x in geo))
+        sub = cables.take(idx)
         state = model.state(sub.anchor, sub.attach, p[idx])
-        r = _generalized(sub, state.force, state.anchor_force) - tau[idx]
-        small = last_step[idx] <= 1e-12 * np.linalg.norm(p[idx], axis=1)
-        done = (np.linalg.norm(r, axis=1) <= tol * scale[idx]) & small
-        converged[idx[done]] = True
-        active[idx[done]] = False
-        go = ~done & (iterations[idx] < max_iterations)
-        active[idx[~done & ~go]] = False
-        if not go.any():
-            break
-        idx, r = idx[go], r[go]
-        J = _wrench_matrix(
-            _Geometry(*(x[idx] for x in geo)), state.dforce[go], state.danchor_force[go]
+        r = sub.generalized(state) - tau[idx]
+        err = np.linalg.norm(r, axis=1)
+        bad = ~state.valid.all(axis=1) | ~np.isfinite(err)
+        # backtrack: a trial that raises the residual goes half way back
+        floor_err = np.maximum(base_err[idx], 1e-8 * scale[idx])
+        worse = (
+            ~bad & (err > floor_err * (1.0 - 1e-4 * alpha[idx])) & (alpha[idx] > 0.6**MAX_HALVINGS)
         )
-        T, g = state.tension[go], state.dtension[go]
-        TA, gA = state.anchor_tension[go], state.danchor_tension[go]
+        worse |= bad & (alpha[idx] > 0.6**MAX_HALVINGS) & np.isfinite(base_err[idx])
+        back = idx[worse]
+        if back.size:
+            alpha[back] *= 0.5
+            p[back] = base[back] + alpha[back, None] * direction[back]
+        for k in idx[bad & ~worse]:
+            reasons[int(k)] = _stall_reason(
+                robot, p[k], floor[k], t_lin[k], "an invalid cable state"
+            )
+        keep = ~worse & ~bad
+        active[idx[bad & ~worse]] = False
+        idx, r, err = idx[keep], r[keep], err[keep]
+        if idx.size == 0:
+            continue
+        last_step[idx] = np.where(
+            np.isfinite(base_err[idx]), np.linalg.norm(p[idx] - base[idx], axis=1), np.inf
+        )
+        base[idx], base_err[idx] = p[idx], err
+        small = last_step[idx] <= 1e-12 * np.linalg.norm(p[idx], axis=1)
+        done = (err <= tol * scale[idx]) & small
+        converged[idx[done]] = True
+        stop = ~done & (iterations[idx] >= max_iterations)
+        active[idx[done | stop]] = False
+        go = ~(done | stop)
+        if not go.any():
+            continue
+        sel = np.flatnonzero(keep)[go]
+        idx, r = idx[go], r[go]
+        st = _take_state(state, sel)
+        J = sub.take(sel).matrix(st)
+        T, g = st.tension, st.dtension
+        TA, gA = st.anchor_tension, st.danchor_tension
         pk = p[idx]
         Wy = J / g[:, None, :]
         wy = -r + np.einsum("nkm,nm->nk", Wy, T)
-        y_lo = T + g * (lo - pk)
-        y_hi = T + g * (hi - TA) / gA
-        y_hi = np.maximum(y_hi, y_lo)
-        sol = distributor.solve(Wy, wy, bounds=(y_lo, y_hi))
-        bad = ~sol.feasible
-        for j in np.flatnonzero(bad):
+        with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
+            ratio = g / gA
+            y_lo = np.maximum(lo, T + ratio * (lo - TA))
+            y_hi = np.minimum(hi, T + ratio * (hi - TA))
+        weight = _curvature(model, sub.take(sel), st, J, pk, Wy, lo, hi)
+        crossed = ~(y_lo <= y_hi).all(axis=1)
+        for j in np.flatnonzero(crossed):
+            i = int(np.nanargmax(y_lo[j] - y_hi[j]))
+            reasons[int(idx[j])] = (
+                f"cable {robot.cable_names[i]!r}: its anchor-end tension exceeds its "
+                f"attachment-end tension by {TA[j, i] - T[j, i]:.6g} N, so no tension keeps both "
+                f"ends within {lo[i]:.6g} ... {hi[i]:.6g} N"
+            )
+        active[idx[crossed]] = False
+        ok = ~crossed
+        idx, Wy, wy, T, g, pk = idx[ok], Wy[ok], wy[ok], T[ok], g[ok], pk[ok]
+        y_lo, y_hi = y_lo[ok], y_hi[ok]
+        if idx.size == 0:
+            continue
+        weight = weight[ok]
+        # min sum_i d_i/2 (y_i - T_i)^2 + T_i (y_i - T_i) = sum_i d_i/2 (y_i - s_i)^2 + const,
+        # solved as a unit-weight QP in z = sqrt(d) (y - s)
+        root = np.sqrt(weight)
+        shift = T - T / weight
+        Wz = Wy / root[:, None, :]
+        wz = wy - np.einsum("nkm,nm->nk", Wy, shift)
+        sol = dist.solve(Wz, wz, bounds=(root * (y_lo - shift), root * (y_hi - shift)))
+        y = shift + sol.tensions / root
+        infeasible = ~sol.feasible
+        for j in np.flatnonzero(infeasible):
             reasons[int(idx[j])] = (
                 f"sequential QP {iterations[idx[j]] + 1} (in linearised attachment tensions, "
-                f"bounds from H >= t_min and anchor tension <= t_max): {sol.reason[j]}"
+                f"bounds at both ends): {sol.reason[j]}"
             )
-        active[idx[bad]] = False
-        ok = ~bad
-        step = (sol.tensions[ok] - T[ok]) / g[ok]
-        pk, io = pk[ok], idx[ok]
-        _take_step(robot, p, io, pk, step, floor, cap, t_straight, reasons, active)
-        last_step[io] = np.linalg.norm(p[io] - pk, axis=1)
+        active[idx[infeasible]] = False
+        good = ~infeasible
+        step = (y[good] - T[good]) / g[good]
+        io, pk = idx[good], pk[good]
+        new, slack = _damped(pk, step, floor[io], cap[io])
+        direction[io], alpha[io] = new - pk, 1.0
+        p[io] = new
         iterations[io] += 1
+        for k in io[slack]:
+            reasons[int(k)] = _stall_reason(robot, p[k], floor[k], t_lin[k], "")
+        active[io[slack]] = False
     for k in np.flatnonzero(~converged):
-        if not reasons[k]:
-            reasons[k] = (
+        if int(k) not in reasons:
+            reasons[int(k)] = (
                 f"sequential QPs did not converge in {iterations[k]} iterations "
                 f"(last step {last_step[k]:.3g} N)"
             )
-    return _result(robot, model, geo, tau, p, converged, reasons, iterations, lo, hi)
+    return _converged_result(
+        robot, model, cables, tau, scale, p, converged, reasons, iterations, lo, hi
+    )

@@ -26,11 +26,11 @@ for i, name in enumerate(robot.cable_names):
 print(f"catenary equilibrium residual {catenary.residual[0]:.1e} (relative)")
 
 # The hanging shape of each cable, anchor first, e.g. for plots or meshcat.
-model = Catenary([c.unit_weight for c in robot.cables], names=robot.cable_names)
+model = Catenary.from_cables(robot.cables)
 ends = robot.route_points(q)
 A = np.array([p[0] for p in ends])
 B = np.array([p[-1] for p in ends])
-points = model.shape(A, B, catenary.horizontal[0], num=100)  # (6, 100, 3) [m]
+points = model.shape(A, B, catenary.parameters[0], num=100)  # (6, 100, 3) [m]
 lowest = points[0, :, 2].min() - min(A[0, 2], B[0, 2])
 print(f"cable c1 dips {-lowest:.2f} m below its lower end")
 
@@ -42,7 +42,7 @@ print(f"x = 200 m: feasible {bool(far.feasible[0])}: {far.reason[0]}")
 cogiro = cablekit.load_robot("cogiro8")
 lo, hi = cogiro.tension_bounds
 td = TensionDistributor(cogiro.num_cables, lo, hi, cable_names=cogiro.cable_names)
-W = -cogiro.cable_jacobian(cogiro.neutral()).T  # wrench of unit tensions, (6, 8)
+W = -cogiro.cable_jacobian(cogiro.neutral()).T  # generalized force of unit tensions, (6, 8)
 tau = cogiro.rnea(cogiro.neutral(), np.zeros(6), np.zeros(6))
 sol = td.solve(W, tau)
 print(f"cogiro8 at rest: tensions {np.round(sol.tensions[0], 1)} N, residual {sol.residual[0]:.1e}")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from pathlib import Path
 from typing import NamedTuple
@@ -14,7 +15,7 @@ from cablekit.errors import ConfigurationError, FrameNotFoundError, GimbalLockEr
 from cablekit.robots.spec import Cable, check_cables
 from cablekit.robots.urdf import build_model
 
-__all__ = ["CableRobot", "RouteSegments"]
+__all__ = ["CableRobot", "PlatformGeometry", "RouteSegments", "SpanGeometry", "point_hessians"]
 
 FloatArray = NDArray[np.float64]
 
@@ -41,6 +42,79 @@ class RouteSegments(NamedTuple):
     seg_b: NDArray[np.int_]
     seg_cable: NDArray[np.int_]
     incidence: FloatArray
+
+
+class SpanGeometry(NamedTuple):
+    """End points of every straight cable span and their derivatives at a batch of q.
+
+    A span is the straight run between two consecutive route frames of a
+    cable; a platform cable is one span (anchor to attachment), an arm cable
+    one span per gap between holes. Spans are ordered cable by cable, winch
+    end first (as :attr:`CableRobot.route_segments`).
+
+    Attributes:
+        anchor: ``(n, S, 3)`` winch-side end of each span, world frame [m].
+        attach: ``(n, S, 3)`` the other end [m].
+        j_anchor: ``(n, S, 3, nv)`` point Jacobian of ``anchor``
+            (world-aligned, d anchor/dt = j_anchor v) [m/rad or -], or None.
+        j_attach: ``(n, S, 3, nv)`` point Jacobian of ``attach``, or None.
+        h_anchor: ``(n, S, 3, nv, nv)`` point Hessian d^2 anchor / dq_j dq_k
+            [m/rad^2], or None (only on request; chains of 1-DOF joints).
+        h_attach: ``(n, S, 3, nv, nv)`` point Hessian of ``attach``, or None.
+        cable: ``(S,)`` index of the cable each span belongs to.
+    """
+
+    anchor: FloatArray
+    attach: FloatArray
+    j_anchor: FloatArray | None
+    j_attach: FloatArray | None
+    h_anchor: FloatArray | None
+    h_attach: FloatArray | None
+    cable: NDArray[np.int_]
+
+
+class PlatformGeometry(NamedTuple):
+    """Geometry of a platform robot: fixed anchors, attachments on one moving body.
+
+    The generalized force of cable forces ``F_i`` at the attachments is
+    ``jacobian^T [sum F_i; sum lever_i x F_i]``, so a platform needs no
+    per-cable point Jacobians.
+
+    Attributes:
+        anchor: ``(m, 3)`` anchors in the world [m] (constant).
+        attach: ``(n, m, 3)`` attachment points in the world [m].
+        lever: ``(n, m, 3)`` attachment minus platform origin, world axes [m].
+        origin: ``(n, 3)`` platform origin (its joint's placement) [m].
+        jacobian: ``(n, 6, nv)`` platform Jacobian at its origin, world-aligned,
+            linear rows first (None when not asked for).
+    """
+
+    anchor: FloatArray
+    attach: FloatArray
+    lever: FloatArray
+    origin: FloatArray
+    jacobian: FloatArray | None
+
+
+def point_hessians(jv: FloatArray, jw: FloatArray) -> FloatArray:
+    """Second derivatives of points carried by a chain of 1-DOF joints.
+
+    For a point with world-aligned linear and angular Jacobian columns
+    ``v_j``, ``w_j``: ``d v_j / d q_k = w_min(j,k) x v_max(j,k)`` (the
+    classic Hessian of a kinematic tree; Pinocchio numbers a joint after its
+    ancestors, so the lower index is the ancestor).
+
+    Args:
+        jv: Linear point Jacobians ``(..., 3, nv)`` [m/rad].
+        jw: Angular Jacobians of the bodies carrying the points ``(..., 3, nv)`` [-].
+
+    Returns:
+        ``(..., 3, nv, nv)`` with ``[..., :, j, k] = d^2 p / dq_j dq_k`` [m/rad^2].
+    """
+    nv = jv.shape[-1]
+    idx = np.arange(nv)
+    lo, hi = np.minimum.outer(idx, idx), np.maximum.outer(idx, idx)
+    return np.asarray(np.cross(jw[..., lo], jv[..., hi], axis=-3), dtype=np.float64)
 
 
 class CableRobot:
@@ -101,6 +175,9 @@ class CableRobot:
         self._build_segments()
         self._neutral = self._initial_neutral(neutral)
         self._pitch = self._euler_pitch(euler_joints)
+        self._platform: int | None = None
+        self._is_platform: bool | None = None
+        self._platform_data: tuple[int, FloatArray, FloatArray] | None = None
 
     @classmethod
     def from_urdf(
@@ -132,11 +209,18 @@ class CableRobot:
         used = sorted({int(i) for ids in self._route_ids for i in ids})
         self._used_frames = np.array(used, dtype=int)
         parents = [int(self.model.frames[f].parentJoint) for f in used]
-        self._route_joints = sorted(set(parents))
-        self._route_group = np.array([self._route_joints.index(j) for j in parents], dtype=int)
-        self._route_offset = np.array(
-            [self.model.frames[f].placement.translation for f in used]
-        ).reshape(-1, 3)
+        offsets = np.array([self.model.frames[f].placement.translation for f in used]).reshape(
+            -1, 3
+        )
+        self._moving_joints = sorted({j for j in parents if j > 0})
+        self._moving_frames = np.array([k for k, j in enumerate(parents) if j > 0], dtype=int)
+        self._fixed_frames = np.array([k for k, j in enumerate(parents) if j == 0], dtype=int)
+        self._moving_group = np.array(
+            [self._moving_joints.index(j) for j in parents if j > 0], dtype=int
+        )
+        self._moving_offset = offsets[self._moving_frames].reshape(-1, 3)
+        # frames of the universe: their placement is already in the world frame
+        self._fixed_position = offsets[self._fixed_frames].reshape(-1, 3)
         slot = {fid: k for k, fid in enumerate(used)}
         # Each cable's route as indices into the used frames, winch end first.
         self._route_slots = [
@@ -256,6 +340,13 @@ class CableRobot:
 
     def _check(self, x: ArrayLike, size: int, what: str) -> tuple[FloatArray, bool]:
         """Return ``x`` as ``(n, size)`` and whether it was batched."""
+        if (
+            type(x) is np.ndarray
+            and x.dtype == np.float64
+            and x.shape == (size,)
+            and math.isfinite(float(x.sum()))
+        ):
+            return x.reshape(1, size), False  # one finite sample, as a control loop passes it
         try:
             arr = np.asarray(x, dtype=float)
         except (TypeError, ValueError):
@@ -290,6 +381,10 @@ class CableRobot:
         qs, batched = self._check(q, self.nq, "q")
         if self._pitch is not None:
             index, name = self._pitch
+            if len(qs) == 1:
+                if abs(math.cos(qs[0, index])) < GIMBAL_TOLERANCE:
+                    raise GimbalLockError(name, float(qs[0, index]), 0 if batched else None)
+                return qs, batched
             pitch = qs[:, index]
             locked = np.abs(np.cos(pitch)) < GIMBAL_TOLERANCE
             if locked.any():
@@ -343,46 +438,223 @@ class CableRobot:
         return out if batched else out[0]
 
     def _route_frames(
-        self, qs: FloatArray, jacobians: bool
-    ) -> tuple[FloatArray, FloatArray | None]:
-        """Positions ``(n, F, 3)`` and point Jacobians ``(n, F, 3, nv)`` of route frames.
+        self, qs: FloatArray, jacobians: bool, angular: bool = False
+    ) -> tuple[FloatArray, FloatArray | None, FloatArray | None, FloatArray]:
+        """Positions ``(n, F, 3)``, point Jacobians ``(n, F, 3, nv)`` of route frames.
 
         Frames are grouped by their parent joint: one joint placement and one
-        joint Jacobian per group, then p = o + R r and J_p = J_v - [p - o]x J_w
-        for all its frames at once (what ``getFrameJacobian`` does frame by frame).
+        joint Jacobian per moving joint, then p = o + R r and
+        J_p = J_v - [p - o]x J_w for all its frames at once (what
+        ``getFrameJacobian`` does frame by frame); frames fixed in the world
+        are constants. With ``angular`` also the bodies' angular Jacobians
+        ``(n, F, 3, nv)``; last the origins of the moving joints ``(n, G, 3)``
+        (in the order of ``_moving_joints``).
         """
-        n, joints = len(qs), self._route_joints
-        rot = np.empty((n, len(joints), 3, 3))
-        origin = np.empty((n, len(joints), 3))
-        jac_joint = np.zeros((n, len(joints), 6, self.nv)) if jacobians else None
-        for k, qi in enumerate(qs):
-            if jac_joint is None:
-                pin.forwardKinematics(self.model, self.data, qi)
-            else:
-                pin.computeJointJacobians(self.model, self.data, qi)
-            for g, joint in enumerate(joints):
-                placement = self.data.oMi[joint]
-                rot[k, g] = placement.rotation
-                origin[k, g] = placement.translation
-                if jac_joint is not None and joint > 0:
-                    jac_joint[k, g] = pin.getJointJacobian(
-                        self.model, self.data, joint, pin.LOCAL_WORLD_ALIGNED
-                    )
-        group = self._route_group
-        lever = np.einsum("nfij,fj->nfi", rot[:, group], self._route_offset)
-        pos = origin[:, group] + lever
-        if jac_joint is None:
-            return pos, None
+        n, joints, nv = len(qs), self._moving_joints, self.nv
+        model, data = self.model, self.data
+        placement = np.empty((n, len(joints), 4, 4))
+        if jacobians:
+            jac_joint = np.empty((n, len(joints), 6, nv))
+            lwa = pin.LOCAL_WORLD_ALIGNED
+            for k in range(n):
+                pin.computeJointJacobians(model, data, qs[k])
+                oMi = data.oMi
+                for g, joint in enumerate(joints):
+                    placement[k, g] = oMi[joint].homogeneous
+                    jac_joint[k, g] = pin.getJointJacobian(model, data, joint, lwa).reshape(6, nv)
+        else:
+            for k in range(n):
+                pin.forwardKinematics(model, data, qs[k])
+                oMi = data.oMi
+                for g, joint in enumerate(joints):
+                    placement[k, g] = oMi[joint].homogeneous
+        group, moving = self._moving_group, self._moving_frames
+        origin = placement[:, :, :3, 3]
+        lever = np.einsum("nfij,fj->nfi", placement[:, group, :3, :3], self._moving_offset)
+        pos = np.empty((n, len(self._used_frames), 3))
+        pos[:, self._fixed_frames] = self._fixed_position
+        pos[:, moving] = origin[:, group] + lever
+        if not jacobians:
+            return pos, None, None, origin
         jac_g = jac_joint[:, group]
         lx, ly, lz = (lever[:, :, i, None] for i in range(3))
         wx, wy, wz = (jac_g[:, :, 3 + i] for i in range(3))
-        cross = np.stack([ly * wz - lz * wy, lz * wx - lx * wz, lx * wy - ly * wx], axis=2)
-        return pos, jac_g[:, :, :3] - cross
+        jac = np.zeros((n, len(self._used_frames), 3, nv))
+        jac[:, moving, 0] = jac_g[:, :, 0] - (ly * wz - lz * wy)
+        jac[:, moving, 1] = jac_g[:, :, 1] - (lz * wx - lx * wz)
+        jac[:, moving, 2] = jac_g[:, :, 2] - (lx * wy - ly * wx)
+        ang = None
+        if angular:
+            ang = np.zeros((n, len(self._used_frames), 3, nv))
+            ang[:, moving] = jac_g[:, :, 3:]
+        return pos, jac, ang, origin
+
+    def span_geometry(
+        self, q: ArrayLike, *, jacobians: bool = True, hessians: bool = False
+    ) -> SpanGeometry:
+        """End points, point Jacobians and (on request) point Hessians of every cable span.
+
+        The one geometry path of cablekit: lengths, cable Jacobians, wrench
+        matrices, inverse dynamics and stiffness all start here.
+
+        Args:
+            q: Configuration ``(nq,)`` or batch ``(n, nq)`` [m, rad].
+            jacobians: Also compute the point Jacobians.
+            hessians: Also compute the point Hessians (implies ``jacobians``;
+                exact for chains of 1-DOF joints, which is what the arms are).
+
+        Returns:
+            A :class:`SpanGeometry` with a leading sample axis (n = 1 for one q).
+
+        Raises:
+            ConfigurationError: q of the wrong shape or not finite; Hessians
+                asked of a model with multi-DOF joints.
+        """
+        qs, _ = self.check_configuration(q)
+        return self._span_geometry(qs, jacobians or hessians, hessians)
+
+    def _span_geometry(self, qs: FloatArray, jacobians: bool, hessians: bool) -> SpanGeometry:
+        """:meth:`span_geometry` of validated ``(n, nq)`` configurations."""
+        if hessians and any(j.nv != 1 or j.nq != 1 for j in list(self.model.joints)[1:]):
+            raise ConfigurationError(
+                f"{self.name}: point Hessians need a chain of 1-DOF joints (nq = nv, "
+                "revolute/prismatic); this model has multi-DOF joints"
+            )
+        pos, jac, ang, _ = self._route_frames(qs, jacobians, angular=hessians)
+        a, b = self._seg_a, self._seg_b
+        hess_a = hess_b = None
+        if hessians:
+            assert jac is not None and ang is not None
+            hess = point_hessians(jac, ang)
+            hess_a, hess_b = hess[:, a], hess[:, b]
+        return SpanGeometry(
+            anchor=pos[:, a],
+            attach=pos[:, b],
+            j_anchor=None if jac is None else jac[:, a],
+            j_attach=None if jac is None else jac[:, b],
+            h_anchor=hess_a,
+            h_attach=hess_b,
+            cable=self._seg_cable,
+        )
+
+    @property
+    def single_span(self) -> bool:
+        """True when every cable is one free span (anchor to attachment)."""
+        return len(self._seg_a) == len(self.cables)
+
+    def platform_joint(self) -> int:
+        """The joint that carries every cable's attachment (the platform body).
+
+        Raises:
+            ConfigurationError: The cables end on different bodies (a serial arm),
+                or the robot has no cables.
+        """
+        if self._platform is None:
+            ends = {int(self.model.frames[int(ids[-1])].parentJoint) for ids in self._route_ids}
+            if len(ends) != 1 or 0 in ends:
+                names = sorted(self.model.names[j] for j in ends)
+                raise ConfigurationError(
+                    f"{self.name}: a wrench matrix needs every cable to end on one moving body "
+                    f"(a platform); the cables end on the bodies of joints {names}"
+                )
+            self._platform = ends.pop()
+        return self._platform
+
+    @property
+    def is_platform(self) -> bool:
+        """True for a platform robot: fixed anchors, attachments on one moving body."""
+        if self._is_platform is None:
+            self._is_platform = self._find_platform()
+        return self._is_platform
+
+    def _find_platform(self) -> bool:
+        """Every cable one span from a fixed anchor to an attachment on one moving body."""
+        if not self.single_span or not self.cables:
+            return False
+        starts = {int(self.model.frames[int(ids[0])].parentJoint) for ids in self._route_ids}
+        ends = {int(self.model.frames[int(ids[-1])].parentJoint) for ids in self._route_ids}
+        return starts == {0} and len(ends) == 1 and 0 not in ends
+
+    def platform_geometry(self, q: ArrayLike, *, jacobian: bool = True) -> PlatformGeometry:
+        """Anchors, attachments, lever arms and the platform Jacobian at ``q``.
+
+        Raises:
+            ConfigurationError: Not a platform robot (see :attr:`is_platform`),
+                or q of the wrong shape or not finite.
+        """
+        qs, _ = self.check_configuration(q)
+        return self._platform_geometry(qs, jacobian)
+
+    def _platform_geometry(self, qs: FloatArray, jacobian: bool) -> PlatformGeometry:
+        if self._platform_data is None:
+            if not self.is_platform:
+                raise ConfigurationError(
+                    f"{self.name}: not a platform robot (every cable one span from a fixed "
+                    "anchor to an attachment on one moving body); use span_geometry"
+                )
+            joint = self.platform_joint()
+            frames = self.model.frames
+            anchors = np.array(
+                [frames[int(ids[0])].placement.translation for ids in self._route_ids]
+            )
+            offsets = np.array(
+                [frames[int(ids[-1])].placement.translation for ids in self._route_ids]
+            )
+            self._platform_data = (joint, anchors, np.ascontiguousarray(offsets.T))
+        joint, anchors, offsets_t = self._platform_data
+        n, model, data, nv = len(qs), self.model, self.data, self.nv
+        placement = np.empty((n, 4, 4))
+        jac = np.empty((n, 6, self.nv)) if jacobian else None
+        if jac is not None:
+            lwa = pin.LOCAL_WORLD_ALIGNED
+            for k in range(n):
+                pin.computeJointJacobians(model, data, qs[k])
+                placement[k] = data.oMi[joint].homogeneous
+                jac[k] = pin.getJointJacobian(model, data, joint, lwa).reshape(6, nv)
+        else:
+            for k in range(n):
+                pin.forwardKinematics(model, data, qs[k])
+                placement[k] = data.oMi[joint].homogeneous
+        lever = np.matmul(placement[:, :3, :3], offsets_t).transpose(0, 2, 1)
+        origin = placement[:, :3, 3]
+        return PlatformGeometry(anchors, origin[:, None, :] + lever, lever, origin, jac)
+
+    def wrench_matrix(self, q: ArrayLike) -> FloatArray:
+        """Structure (wrench) matrix of a platform robot: ``(6, m)`` or ``(n, 6, m)``.
+
+        Column i is the wrench on the platform of a unit tension in straight
+        cable i, in the CASPR/WireX convention: world-frame force
+        ``u_i = (A_i - B_i)/|A_i - B_i|`` (toward the anchor) on top, and its
+        moment ``(B_i - p) x u_i`` about the platform origin p below [m].
+        ``W @ t`` is the cable wrench on the platform [N, N m]; the cable
+        Jacobian is ``-W^T E(q)`` with E the map from joint velocities to the
+        platform's (v, omega).
+
+        Raises:
+            ConfigurationError: Not a platform robot (see :meth:`platform_joint`),
+                or a cable routed through more than two frames.
+        """
+        qs, batched = self.check_configuration(q)
+        W = self._wrench_matrix(qs)
+        return W if batched else W[0]
+
+    def _wrench_matrix(self, qs: FloatArray) -> FloatArray:
+        geo = self._platform_geometry(qs, jacobian=False)
+        delta = geo.anchor - geo.attach
+        length = np.sqrt(np.einsum("nmk,nmk->nm", delta, delta))
+        self._check_lengths(length)
+        u = delta / length[..., None]
+        return np.concatenate([u, np.cross(geo.lever, u)], axis=2).transpose(0, 2, 1)
 
     def _segments(self, pos: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Segment vectors b - a ``(n, S, 3)`` and lengths ``(n, S)``; no zero length."""
         delta = pos[:, self._seg_b] - pos[:, self._seg_a]
         length = np.linalg.norm(delta, axis=-1)
+        self._check_lengths(length)
+        return delta, length
+
+    def _check_lengths(self, length: FloatArray) -> None:
+        """Raise for a span shorter than :data:`MIN_SEGMENT` (its direction is undefined)."""
         short = length < MIN_SEGMENT
         if short.any():
             k, s = (int(i) for i in np.argwhere(short)[0])
@@ -394,7 +666,6 @@ class CableRobot:
                 f"{length[k, s]:.3g} m at sample {k}; its direction is undefined "
                 f"(valid: > {MIN_SEGMENT} m)"
             )
-        return delta, length
 
     def route_points(self, q: ArrayLike) -> list[FloatArray]:
         """World positions of each cable's route frames [m].
@@ -404,13 +675,13 @@ class CableRobot:
             winch end first.
         """
         qs, batched = self.check_configuration(q)
-        pos, _ = self._route_frames(qs, jacobians=False)
+        pos, _, _, _ = self._route_frames(qs, jacobians=False)
         return [pos[:, r] if batched else pos[0, r] for r in self._route_slots]
 
     def cable_lengths(self, q: ArrayLike) -> FloatArray:
         """Straight-line path length of every cable [m]: ``(m,)`` or ``(n, m)``."""
         qs, batched = self.check_configuration(q)
-        pos, _ = self._route_frames(qs, jacobians=False)
+        pos, _, _, _ = self._route_frames(qs, jacobians=False)
         _, seg_len = self._segments(pos)
         lengths = seg_len @ self._incidence.T
         return lengths if batched else lengths[0]
@@ -422,7 +693,7 @@ class CableRobot:
         the rate of its length is ``u . (v_b - v_a)``; a cable sums its segments.
         """
         qs, batched = self.check_configuration(q)
-        pos, jac = self._route_frames(qs, jacobians=True)
+        pos, jac, _, _ = self._route_frames(qs, jacobians=True)
         assert jac is not None
         delta, seg_len = self._segments(pos)
         unit = delta / seg_len[..., None]

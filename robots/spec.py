@@ -14,6 +14,7 @@ A spec is a TOML file::
     tension_min = 0.0          # [N]
     tension_max = 1e5          # [N]
     l_drive = 0.0              # [m] winch-to-first-frame run
+    ea_per_tension = 0.0       # [-] c in EA(T) = ea + c T ("elastic" cable model)
 
     [[cables]]
     name = "c1"
@@ -42,7 +43,7 @@ else:  # pragma: no cover - exercised on Python 3.10 only
 
 __all__ = ["Cable", "RobotSpec", "load_spec", "parse_spec"]
 
-_CABLE_KEYS = ("unit_weight", "ea", "tension_min", "tension_max", "l_drive")
+_CABLE_KEYS = ("unit_weight", "ea", "ea_per_tension", "tension_min", "tension_max", "l_drive")
 _TOP_KEYS = ("name", "urdf", "gravity", "neutral", "euler_joints", "cable_defaults", "cables")
 
 
@@ -59,6 +60,8 @@ class Cable:
         tension_min: Lower tension bound [N].
         tension_max: Upper tension bound [N].
         l_drive: Length of cable from the winch to the first route frame [m].
+        ea_per_tension: c of the tension-dependent axial stiffness
+            EA(T) = ea + c T [-] (synthetic ropes stiffen under load); default 0.
     """
 
     name: str
@@ -68,6 +71,7 @@ class Cable:
     tension_min: float = 0.0
     tension_max: float = math.inf
     l_drive: float = 0.0
+    ea_per_tension: float = 0.0
 
     def __post_init__(self) -> None:
         """Check the values; raise :class:`SpecError` naming the bad one."""
@@ -84,6 +88,7 @@ class Cable:
             ("tension_min", self.tension_min, "[N] >= 0, finite", lambda v: 0 <= v < math.inf),
             ("tension_max", self.tension_max, "[N] > 0", lambda v: v > 0),
             ("l_drive", self.l_drive, "[m] >= 0, finite", lambda v: 0 <= v < math.inf),
+            ("ea_per_tension", self.ea_per_tension, "[-] >= 0, finite", lambda v: 0 <= v < 1e6),
         ]
         for key, value, valid, ok in checks:
             if not isinstance(value, (int, float)) or math.isnan(value) or not ok(value):

@@ -3,15 +3,26 @@
 import re
 from pathlib import Path
 
+import numpy as np
+
 README = Path(__file__).resolve().parents[1] / "README.md"
 
 
 def test_readme_snippets_run() -> None:
     blocks = re.findall(r"```python\n(.*?)```", README.read_text(), flags=re.S)
     assert blocks
+    from cablekit.kinematics.cables import CABLE_MODELS
+
+    models = dict(CABLE_MODELS)
     namespace: dict[str, object] = {}
-    for block in blocks:
-        exec(compile(block, str(README), "exec"), namespace)
+    try:
+        for block in blocks:
+            exec(compile(block, str(README), "exec"), namespace)
+    finally:  # the README registers a model of its own
+        CABLE_MODELS.clear()
+        CABLE_MODELS.update(models)
+    lossy = namespace["lossy"]
+    np.testing.assert_allclose(lossy.anchor_tensions / lossy.tensions, 1.02)  # type: ignore[attr-defined]
     sol, move, s, ik = (namespace[k] for k in ("sol", "move", "s", "ik"))
     assert sol.feasible.all()  # type: ignore[attr-defined]
     assert ik.converged  # type: ignore[attr-defined]

@@ -327,15 +327,11 @@ def run(out: Path, plots: bool = True) -> str:
     data["cogiro8"] = cogiro_lines
     (out / "cdpr_summary.json").write_text(json.dumps(data, indent=2) + "\n")
     if plots:
-        model = Catenary(
-            [c.unit_weight for c in robot.cables],
-            [c.ea for c in robot.cables],
-            robot.cable_names,
-        )
+        model = Catenary.from_cables(robot.cables)
         ends = robot.route_points(q[0])
         A = np.array([p[0] for p in ends])
         B = np.array([p[-1] for p in ends])
-        shape = model.shape(A, B, cat.horizontal[0], num=200)
+        shape = model.shape(A, B, cat.parameters[0], num=200)
         horiz = np.linalg.norm(A[:, :2] - B[:, :2], axis=1)
         chords = np.stack(
             [np.stack([np.zeros(6), horiz], 1), np.stack([B[:, 2], A[:, 2]], 1)], axis=2

@@ -118,10 +118,10 @@ def heavy_cables(
 
             sol = inverse_dynamics(robot, q2, v2, a2, cable_model="catenary")
             if sol.feasible.all():
-                model = Catenary(weights, [c.ea for c in robot.cables], robot.cable_names)
+                model = Catenary.from_cables(robot.cables)
                 anchor = np.stack([r[:, 0] for r in routes], axis=1)
                 attach = np.stack([r[:, -1] for r in routes], axis=1)
-                shape = model.shape(anchor, attach, sol.horizontal, num)  # (n, m, num, 3)
+                shape = model.shape(anchor, attach, sol.parameters, num)  # (n, m, num, 3)
                 points = [shape[:, i] for i in range(robot.num_cables)]
                 return CableDrawing(np.asarray(sol.tensions), points, "catenary")
         except (CablekitError, ImportError):

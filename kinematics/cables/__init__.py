@@ -1,20 +1,41 @@
 """Cable models: how a cable between an anchor A and an attachment B pulls on both.
 
-A :class:`CableModel` maps one scalar parameter per cable (the tension for
-a straight cable, the horizontal tension H for a catenary) to the forces at
-both ends, their derivatives with respect to that parameter, the end
-tensions and the lengths; inverse dynamics solves for the parameters.
+A :class:`CableModel` maps one scalar parameter per cable span to the forces
+at both ends, their derivatives with respect to that parameter, the end
+tensions and the lengths; inverse dynamics solves for the parameters. For
+every model the parameter is the *chord tension* p [N]: the tension itself
+for a straight or elastic cable, and ``p = H chord / span`` for a catenary
+(so it stays finite as the span goes to 0 and equals the tension of the
+weightless limit).
+
+Models are registered by name in :data:`CABLE_MODELS`;
+``inverse_dynamics(robot, ..., cable_model="name")`` builds the model with
+``CABLE_MODELS[name].from_cables(robot.cables)``. To add a model: subclass
+:class:`CableModel`, set ``name``, implement ``from_cables`` and ``state``,
+and add the class to :data:`CABLE_MODELS` (or :func:`register`).
+
+``state`` never raises for a per-sample numerical problem (a non-converged
+solve, a degenerate span): those entries get ``valid = False`` and NaN
+values, so one bad sample never fails a batch. Invalid *parameters of the
+model* (a negative unit weight, EA <= 0) raise at construction.
 """
 
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from typing import ClassVar, NamedTuple
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, ClassVar, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from cablekit.errors import CableModelError
+
+if TYPE_CHECKING:
+    from cablekit.robots.spec import Cable
+
 FloatArray = NDArray[np.float64]
+BoolArray = NDArray[np.bool_]
 
 
 class CableState(NamedTuple):
@@ -27,11 +48,13 @@ class CableState(NamedTuple):
         danchor_force: d anchor_force / d parameter, ``(..., m, 3)``.
         tension: Tension at B [N].
         anchor_tension: Tension at A (the winch end) [N].
-        horizontal: Horizontal component of the tension [N].
+        horizontal: Horizontal component of the tension at B [N].
         length: Arc length (stretched) [m].
         unstretched: Unstretched length [m] (equals ``length`` when inextensible).
         dtension: d tension / d parameter [-].
         danchor_tension: d anchor_tension / d parameter [-].
+        valid: ``(..., m)`` True where the model is defined and its solve
+            converged; False entries hold NaN.
     """
 
     force: FloatArray
@@ -45,6 +68,7 @@ class CableState(NamedTuple):
     unstretched: FloatArray
     dtension: FloatArray
     danchor_tension: FloatArray
+    valid: BoolArray
 
 
 class CableModel(ABC):
@@ -52,19 +76,38 @@ class CableModel(ABC):
 
     #: Name used by ``inverse_dynamics(..., cable_model=name)``.
     name: ClassVar[str]
+    #: False for models whose cables must be one free span (a catenary hangs
+    #: between two points; a straight cable may wrap through many frames).
+    multi_span: ClassVar[bool] = True
+    #: True when the forces are the parameter times directions that do not
+    #: depend on it (straight and elastic cables): one linear solve suffices.
+    linear: ClassVar[bool] = False
+
+    @classmethod
+    @abstractmethod
+    def from_cables(cls, cables: Sequence[Cable]) -> CableModel:
+        """Build the model from the spec's cable parameters (unit weight, EA, ...)."""
 
     @abstractmethod
     def state(self, anchor: ArrayLike, attach: ArrayLike, parameter: ArrayLike) -> CableState:
-        """Cable state for world points A, B ``(..., m, 3)`` [m] and parameters ``(..., m)``."""
+        """Cable state for world points A, B ``(..., m, 3)`` [m] and parameters ``(..., m)`` [N]."""
 
-    @abstractmethod
+    def for_spans(self, span_cable: NDArray[np.int_]) -> CableModel:
+        """The model applied span by span: per-cable parameters repeated per span.
+
+        ``span_cable`` ``(S,)`` gives the cable of every span (a routed cable
+        has several). Models without per-cable parameters return themselves.
+        """
+        return self
+
     def parameter_from_tension(
         self, anchor: ArrayLike, attach: ArrayLike, tension: ArrayLike
     ) -> FloatArray:
-        """The parameter of a straight cable of tension ``tension`` [N] (a starting guess)."""
+        """The parameter of a cable whose weightless tension is ``tension`` [N] (a start)."""
+        return np.array(tension, dtype=float)
 
     def minimum_parameter(self, anchor: ArrayLike, attach: ArrayLike) -> FloatArray:
-        """Smallest parameter for which the model is defined, ``(..., m)`` (default 0)."""
+        """Smallest parameter for which the model is defined, ``(..., m)`` [N] (default 0)."""
         a = np.asarray(anchor, dtype=float)
         return np.zeros(a.shape[:-1])
 
@@ -79,16 +122,45 @@ from cablekit.kinematics.cables.catenary import (  # noqa: E402  (they subclass 
     inelastic_catenary,
     plane_geometry,
 )
-from cablekit.kinematics.cables.straight import Straight  # noqa: E402
+from cablekit.kinematics.cables.straight import Elastic, Straight  # noqa: E402
 
-#: Cable model classes by name.
-CABLE_MODELS: dict[str, type[CableModel]] = {"straight": Straight, "catenary": Catenary}
+#: Cable model classes by name: what ``inverse_dynamics(..., cable_model=name)`` reads.
+CABLE_MODELS: dict[str, type[CableModel]] = {
+    Straight.name: Straight,
+    Elastic.name: Elastic,
+    Catenary.name: Catenary,
+}
+
+
+def register(model: type[CableModel]) -> type[CableModel]:
+    """Add a cable model class to :data:`CABLE_MODELS` under its ``name`` (a decorator)."""
+    if not (isinstance(model, type) and issubclass(model, CableModel)):
+        raise TypeError(f"register needs a CableModel subclass, got {model!r}")
+    CABLE_MODELS[model.name] = model
+    return model
+
+
+def cable_model(name: str | CableModel, cables: Sequence[Cable]) -> CableModel:
+    """The model called ``name`` built from ``cables`` (a model instance passes through).
+
+    Raises:
+        CableModelError: No model of that name (the message lists the valid ones).
+    """
+    if isinstance(name, CableModel):
+        return name
+    key = getattr(name, "value", name)
+    cls = CABLE_MODELS.get(key) if isinstance(key, str) else None
+    if cls is None:
+        raise CableModelError(str(key), sorted(CABLE_MODELS))
+    return cls.from_cables(cables)
+
 
 __all__ = [
     "CABLE_MODELS",
     "CableModel",
     "CableState",
     "Catenary",
+    "Elastic",
     "CatenaryDerivatives",
     "CatenaryProfile",
     "Straight",
@@ -96,5 +168,7 @@ __all__ = [
     "elastic_catenary",
     "elastic_catenary_from_h",
     "inelastic_catenary",
+    "cable_model",
     "plane_geometry",
+    "register",
 ]

@@ -2,38 +2,54 @@
 
 Every function works in the vertical plane of one cable, with the lower end
 B (the platform attachment) at the origin, x horizontal toward the upper end
-A (the anchor, the winch end) and z up: the span ``l > 0`` is the horizontal
-distance from B to A and the rise ``h`` the height of A above B (any sign).
-``w`` is the cable's weight per unit length [N/m], ``H`` the horizontal
-component of the tension (constant along the cable) [N], ``V_B`` the vertical
-force the cable exerts on B (upward positive) and ``V_A`` the vertical force
-the anchor exerts on the cable [N]; the cable weighs ``V_A - V_B``.
+A (the anchor, the winch end) and z up: the span ``l >= 0`` is the horizontal
+distance from B to A and the rise ``h`` the height of A above B (any sign);
+``c = sqrt(l^2 + h^2)`` is the chord. ``w`` is the cable's weight per unit
+length [N/m], ``H`` the horizontal component of the tension (constant along
+the cable) [N], ``V_B`` the vertical force the cable exerts on B (upward
+positive) and ``V_A`` the vertical force the anchor exerts on the cable [N];
+the cable weighs ``V_A - V_B``.
 
-Inelastic catenary through B and A for a given H (DESIGN.md section 6), with
-lambda = w l / (2 H) and mu = asinh(w h / (2 H sinh(lambda))):
+The parameter of :class:`Catenary` is the *chord tension* ``p = H c / l``
+[N]. With ``lambda = w l / (2 H) = w c / (2 p)`` it stays finite as the
+span goes to 0, where the catenary tends to a straight cable hanging
+vertically (H = 0). The inelastic catenary in a form regular at H = 0, with
+``K = w h / (2 sinh(lambda))`` (= H a in the classical form) and
+``S = sqrt(H^2 + K^2)``:
 
-    z(x) = (H/w) [cosh(w x / H + mu - lambda) - cosh(mu - lambda)]
-    V_B = H sinh(mu - lambda),  V_A = H sinh(mu + lambda)
-    T_B = H cosh(mu - lambda),  T_A = H cosh(mu + lambda),  T_A - T_B = w h
-    L = (2 H / w) cosh(mu) sinh(lambda),  L^2 = h^2 + (sinh(lambda)/lambda)^2 l^2
+    V_B = K cosh(lambda) - S sinh(lambda),  V_A = K cosh(lambda) + S sinh(lambda)
+    T_B = S cosh(lambda) - K sinh(lambda),  T_A = S cosh(lambda) + K sinh(lambda)
+    L = (2 / w) S sinh(lambda),  T_A - T_B = w h,  L^2 = h^2 + (sinh(lambda)/lambda)^2 l^2
+
+The end whose two terms nearly cancel is computed from the products
+``V_A V_B = K^2 - H^2 sinh^2(lambda)`` and ``T_A T_B = K^2 + H^2 cosh^2(lambda)``,
+and a cable whose anchor is below its attachment (h < 0) is solved as its
+mirror image (rise -h, ends swapped). ``lambda > 300`` is a slack cable
+(exponentially long): such entries are not valid.
 
 Elastic (Irvine) catenary of unstretched length L0 and axial stiffness EA,
-with V = V_A and V_B = V - w L0:
+with V = V_A, V_B = V - w L0, T = sqrt(H^2 + V^2):
 
     X = H L0/EA + (H/w) [asinh(V/H) - asinh(V_B/H)]
-    Z = (L0/EA)(V - w L0/2) + (H/w) [sqrt(1 + (V/H)^2) - sqrt(1 + (V_B/H)^2)]
+    Z = (L0/EA)(V - w L0/2) + (T_A - T_B)/w
 
-:func:`elastic_catenary` solves (H, V) from (l, h, L0) by Newton on the exact
-flexibility Jacobian; :func:`elastic_catenary_from_h` solves (V, L0) for a
-given H (what inverse dynamics needs). Every function is vectorised over
-broadcastable arrays (cables x samples) and returns analytic derivatives.
+For a given chord tension, H = p l / c and X / H = c / p: the X equation
+divided by H stays regular as H -> 0, with ``asinh(V/H) - asinh(V_B/H) =
+log((V + T_A) / (V_B + T_B))`` and ``T_A - T_B = w L0 (V + V_B) / (T_A + T_B)``.
+:func:`catenary_from_chord_tension` solves (V_B, L0) by Newton on that
+system (unknowns ``log(V_B + T_B)`` and L0, so every iterate is a cable) with
+the exact Jacobian; entries that do not converge are reported, not raised.
+:func:`elastic_catenary_from_h` is the same solve for a given H, and
+:func:`elastic_catenary` solves (H, V_A) from (l, h, L0) by Newton on the
+exact flexibility Jacobian. Every function is vectorised over broadcastable
+arrays (cables x samples) and returns analytic derivatives.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -41,10 +57,14 @@ from numpy.typing import ArrayLike, NDArray
 from cablekit.errors import CatenaryError
 from cablekit.kinematics.cables import CableModel, CableState
 
+if TYPE_CHECKING:
+    from cablekit.robots.spec import Cable
+
 __all__ = [
     "Catenary",
     "CatenaryDerivatives",
     "CatenaryProfile",
+    "catenary_from_chord_tension",
     "catenary_shape",
     "elastic_catenary",
     "elastic_catenary_from_h",
@@ -53,11 +73,23 @@ __all__ = [
 ]
 
 FloatArray = NDArray[np.float64]
+BoolArray = NDArray[np.bool_]
 
-#: Relative tolerance of the elastic Newton solves [-].
+#: lambda = w c / (2 p) above which a cable is slack (exponentially long) [-].
+SLACK_LAMBDA = 300.0
+#: lambda below which p is taken as infinite (no finite catenary) [-].
+_LAMBDA_FLOOR = 1e-150
+#: Relative tolerance of the Newton solve of :func:`elastic_catenary` [-].
 NEWTON_TOL = 1e-14
-#: Iterations of the elastic Newton solves.
+#: Iteration cap of the elastic Newton solves.
 NEWTON_ITERATIONS = 60
+#: Last step of the chord-tension solve: |d log(V_B + T_B)| and |d L0| / L0 [-]
+#: (Newton's error after a step is about the step squared).
+CHORD_STEP_TOL = 1e-8
+#: Residual accepted after the chord-tension solve, relative to c/p and c [-].
+CHORD_RESIDUAL_TOL = 1e-10
+#: Bound on one Newton step of log(V_B + T_B) [-] (the solve's safeguard).
+_MAX_LOG_STEP = 4.0
 
 
 class CatenaryProfile(NamedTuple):
@@ -83,19 +115,28 @@ class CatenaryProfile(NamedTuple):
 
 
 class CatenaryDerivatives(NamedTuple):
-    """Derivatives with respect to (H, span, rise), stacked on a last axis of 3.
+    """Derivatives with respect to a parameter triple, stacked on a last axis of 3.
+
+    The triple is (H, l, h) for the functions given H and (p, l, h) for
+    :func:`catenary_from_chord_tension`; units below are for (H or p, l, h).
 
     Attributes:
-        v_attach: d V_B / d(H, l, h) [-, N/m, N/m].
-        v_anchor: d V_A / d(H, l, h) [-, N/m, N/m].
-        length: d L / d(H, l, h) [m/N, -, -] (stretched arc length).
-        unstretched: d L0 / d(H, l, h) [m/N, -, -].
+        v_attach: d V_B / d(., l, h) [-, N/m, N/m].
+        v_anchor: d V_A / d(., l, h) [-, N/m, N/m].
+        length: d L / d(., l, h) [m/N, -, -] (stretched arc length).
+        unstretched: d L0 / d(., l, h) [m/N, -, -].
+        tension_attach: d T_B / d(., l, h) [-, N/m, N/m].
+        tension_anchor: d T_A / d(., l, h) [-, N/m, N/m].
+        horizontal: d H / d(., l, h) [-, N/m, N/m].
     """
 
     v_attach: FloatArray
     v_anchor: FloatArray
     length: FloatArray
     unstretched: FloatArray
+    tension_attach: FloatArray
+    tension_anchor: FloatArray
+    horizontal: FloatArray
 
 
 def _fail(
@@ -121,15 +162,369 @@ def _check(names: Sequence[str] | None, **arrays: FloatArray) -> None:
 
 
 def _positive(
-    what: str, arr: FloatArray, names: Sequence[str] | None, others: dict[str, FloatArray]
+    what: str,
+    arr: FloatArray,
+    names: Sequence[str] | None,
+    others: dict[str, FloatArray],
+    strict: bool = True,
 ) -> None:
-    bad = ~(arr > 0)
+    bad = ~(arr > 0) if strict else ~(arr >= 0)
     if bad.any():
         b = np.broadcast_arrays(arr, *others.values())
         idx = tuple(int(i) for i in np.argwhere(np.broadcast_to(bad, b[0].shape))[0])
         vals = {what: float(b[0][idx])}
         vals.update({k: float(a[idx]) for k, a in zip(others, b[1:])})
-        raise _fail(f"{what} must be > 0", idx, names, **vals)
+        raise _fail(f"{what} must be {'>' if strict else '>='} 0", idx, names, **vals)
+
+
+def _inverse_ea(ea: FloatArray) -> FloatArray:
+    return np.where(np.isinf(ea), 0.0, 1.0 / np.where(np.isinf(ea), 1.0, ea))
+
+
+class _Inelastic(NamedTuple):
+    """Inelastic catenary of rise |h| (the mirror image when h < 0): regular-form terms."""
+
+    lam: FloatArray
+    sh: FloatArray
+    ch: FloatArray
+    horizontal: FloatArray
+    k: FloatArray
+    s: FloatArray
+    v_far: FloatArray
+    t_far: FloatArray
+    v_near: FloatArray
+    t_near: FloatArray
+    length: FloatArray
+
+
+def _inelastic(
+    span: FloatArray, arise: FloatArray, chord: FloatArray, w: FloatArray, p: FloatArray
+) -> _Inelastic:
+    """Inelastic catenary from the chord tension, rise ``arise = |h|`` (far = A, near = B)."""
+    lam = 0.5 * w * chord / p
+    sh = np.sinh(lam)
+    ch = np.sqrt(1.0 + sh * sh)
+    H = p * span / chord
+    K = 0.5 * w * arise / sh
+    S = np.hypot(H, K)
+    hs, hc = H * sh, H * ch
+    v_far = K * ch + S * sh
+    t_far = S * ch + K * sh
+    v_near = (K - hs) * (K + hs) / v_far
+    t_near = (K * K + hc * hc) / t_far
+    return _Inelastic(lam, sh, ch, H, K, S, v_far, t_far, v_near, t_near, 2.0 * S * sh / w)
+
+
+def _inelastic_tangent(
+    c: _Inelastic, w: FloatArray, dlam: FloatArray, dH: FloatArray, dK: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Tangents (d V_far, d T_far, d V_near, d T_near, d L) for input tangents of lambda, H, K."""
+    dS = (c.horizontal * dH + c.k * dK) / c.s
+    dv_far = dK * c.ch + dS * c.sh + c.t_far * dlam
+    dt_far = dS * c.ch + dK * c.sh + c.v_far * dlam
+    hs, hc = c.horizontal * c.sh, c.horizontal * c.ch
+    dprod_v = 2.0 * (c.k * dK - hs * (c.sh * dH + hc * dlam))
+    dprod_t = 2.0 * (c.k * dK + hc * (c.ch * dH + hs * dlam))
+    dv_near = (dprod_v - c.v_near * dv_far) / c.v_far
+    dt_near = (dprod_t - c.t_near * dt_far) / c.t_far
+    dlength = (2.0 / w) * (dS * c.sh + c.s * c.ch * dlam)
+    return dv_far, dt_far, dv_near, dt_near, dlength
+
+
+class _Irvine(NamedTuple):
+    """Irvine's equations in chord-tension form at (log(V_B + T_B), L0), rise |h|."""
+
+    v_attach: FloatArray
+    v_anchor: FloatArray
+    t_attach: FloatArray
+    t_anchor: FloatArray
+    m: FloatArray
+    d_over_w: FloatArray
+    f1: FloatArray
+    f2: FloatArray
+    b11: FloatArray
+    b12: FloatArray
+    b21: FloatArray
+    b22: FloatArray
+    g0: FloatArray
+
+
+def _irvine_chord(
+    nu: FloatArray,
+    L0: FloatArray,
+    H2: FloatArray,
+    w: FloatArray,
+    inv_ea: FloatArray,
+    c_over_p: FloatArray,
+    arise: FloatArray,
+) -> _Irvine:
+    """Residuals F1 = X/H - c/p, F2 = Z - |h| and their Jacobian d(F1, F2)/d(V_B, L0).
+
+    ``nu = log(V_B + T_B)``, so ``V_B = (e^nu - H^2 e^-nu)/2``; ``m = (V_A +
+    V_B)/(T_A + T_B)`` and ``g0 = (V_A/T_A - V_B/T_B) / (w H^2)``, both regular
+    at H = 0.
+    """
+    nb = np.exp(nu)
+    r = H2 / nb
+    vb = 0.5 * (nb - r)
+    tb = 0.5 * (nb + r)
+    wl = w * L0
+    va = vb + wl
+    ta = np.sqrt(H2 + va * va)
+    vsum = va + vb
+    m = vsum / (ta + tb)
+    onem = 1.0 + m
+    d_over_w = np.log1p(wl * onem / nb) / w
+    f1 = L0 * inv_ea + d_over_w - c_over_p
+    f2 = L0 * (0.5 * vsum * inv_ea + m) - arise
+    b11 = -L0 * m / (ta * tb)
+    b12 = inv_ea + 1.0 / ta
+    na = nb + wl * onem
+    g0 = L0 * onem * (na + nb) / (2.0 * na * ta * nb * tb)
+    b21 = L0 * inv_ea + H2 * g0
+    return _Irvine(vb, va, tb, ta, m, d_over_w, f1, f2, b11, b12, b21, va * b12, g0)
+
+
+def _elastic(
+    start: _Inelastic,
+    arise: FloatArray,
+    chord: FloatArray,
+    w: FloatArray,
+    inv_ea: FloatArray,
+    p: FloatArray,
+) -> tuple[_Irvine, FloatArray, BoolArray]:
+    """Solve the chord-tension Irvine equations per entry from the inelastic catenary.
+
+    Returns:
+        The equations at the solution, L0 [m], and a mask of the entries that
+        converged (residual within CHORD_RESIDUAL_TOL); the others hold junk.
+    """
+    H = start.horizontal
+    H2 = H * H
+    c_over_p = chord / p
+    nu = np.log(start.k + start.s) - start.lam
+    L0 = start.length / (1.0 + 0.5 * (start.t_far + start.t_near) * inv_ea)
+    active: BoolArray | None = None
+    for _ in range(NEWTON_ITERATIONS):
+        e = _irvine_chord(nu, L0, H2, w, inv_ea, c_over_p, arise)
+        det = e.b11 * e.b22 - e.b12 * e.b21
+        dv = (e.b12 * e.f2 - e.b22 * e.f1) / det
+        dL = (e.b21 * e.f1 - e.b11 * e.f2) / det
+        dnu = np.clip(dv / e.t_attach, -_MAX_LOG_STEP, _MAX_LOG_STEP)
+        if active is not None:
+            dnu = np.where(active, dnu, 0.0)
+            dL = np.where(active, dL, 0.0)
+        nu = nu + dnu
+        L0 = np.maximum(L0 + dL, 0.5 * L0)
+        active = (np.abs(dnu) > CHORD_STEP_TOL) | (np.abs(dL) > CHORD_STEP_TOL * L0)
+        if not active.any():
+            break
+    e = _irvine_chord(nu, L0, H2, w, inv_ea, c_over_p, arise)
+    ok = (np.abs(e.f1) <= CHORD_RESIDUAL_TOL * c_over_p) & (
+        np.abs(e.f2) <= CHORD_RESIDUAL_TOL * chord
+    )
+    return e, L0, ok
+
+
+def _elastic_tangent(
+    e: _Irvine,
+    L0: FloatArray,
+    H: FloatArray,
+    w: FloatArray,
+    inv_ea: FloatArray,
+    dH: FloatArray,
+    dcp: FloatArray,
+    dz: FloatArray | float,
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Implicit tangents (d V_A, d T_A, d V_B, d T_B, d L, d L0) for tangents of H, c/p, |h|."""
+    g1 = -H * e.g0 * dH - dcp
+    g2 = H * e.b11 * dH - dz
+    det = e.b11 * e.b22 - e.b12 * e.b21
+    dvb = (e.b12 * g2 - e.b22 * g1) / det
+    dL0 = (e.b21 * g1 - e.b11 * g2) / det
+    dva = dvb + w * dL0
+    dtb = (H * dH + e.v_attach * dvb) / e.t_attach
+    dta = (H * dH + e.v_anchor * dva) / e.t_anchor
+    dlength = inv_ea * (H * e.d_over_w * dH + L0 * e.m * dvb + e.t_anchor * dL0) + dL0
+    return dva, dta, dvb, dtb, dlength, dL0
+
+
+def _stretched_length(e: _Irvine, L0: FloatArray, H2: FloatArray, inv_ea: FloatArray) -> FloatArray:
+    """L = L0 + (1/EA) int T ds0 = L0 + (L0 T_A + V_B L0 m + H^2 D/w) / (2 EA) [m]."""
+    return L0 + 0.5 * inv_ea * (L0 * (e.t_anchor + e.v_attach * e.m) + H2 * e.d_over_w)
+
+
+def _valid_lambda(w: FloatArray, chord: FloatArray, p: FloatArray) -> BoolArray:
+    lam = 0.5 * w * chord / p
+    return np.asarray((lam > _LAMBDA_FLOOR) & (lam < SLACK_LAMBDA))
+
+
+def _from_chord_tension(
+    span: FloatArray,
+    rise: FloatArray,
+    w: FloatArray,
+    inv_ea: FloatArray | None,
+    p: FloatArray,
+) -> tuple[CatenaryProfile, CatenaryDerivatives, BoolArray]:
+    """The core of :func:`catenary_from_chord_tension` (``inv_ea = None``: inelastic)."""
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        chord = np.hypot(span, rise)
+        valid = _valid_lambda(w, chord, p)
+        if not valid.all():
+            p = np.where(valid, p, np.nan)
+        arise = np.abs(rise)
+        c = _inelastic(span, arise, chord, w, p)
+        H = c.horizontal
+        x = (Ellipsis, None)
+        zero = np.zeros(H.shape)
+        sign = np.where(rise < 0, -1.0, 1.0)
+        dH = np.stack([span / chord, p * rise**2 / chord**3, -p * span * rise / chord**3], axis=-1)
+        if inv_ea is None:
+            dlam = c.lam[x] * np.stack([-1.0 / p, span / chord**2, rise / chord**2], axis=-1)
+            dK = (
+                np.stack([zero, zero, sign * 0.5 * w / c.sh], axis=-1)
+                - (c.k * c.ch / c.sh)[x] * dlam
+            )
+            cx = _Inelastic(*(a[x] for a in c))
+            dva, dta, dvb, dtb, dlength = _inelastic_tangent(cx, np.asarray(w)[x], dlam, dH, dK)
+            va, ta, vb, tb, length = c.v_far, c.t_far, c.v_near, c.t_near, c.length
+            unstretched, dL0 = length, dlength
+        else:
+            e, unstretched, ok = _elastic(c, arise, chord, w, inv_ea, p)
+            valid = valid & ok
+            dcp = np.stack([-chord / p**2, span / (chord * p), rise / (chord * p)], axis=-1)
+            dz = np.stack([zero, zero, sign], axis=-1)
+            dva, dta, dvb, dtb, dlength, dL0 = _elastic_tangent(
+                _Irvine(*(a[x] for a in e)),
+                unstretched[x],
+                H[x],
+                np.asarray(w)[x],
+                np.asarray(inv_ea)[x],
+                dH,
+                dcp,
+                dz,
+            )
+            va, ta, vb, tb = e.v_anchor, e.t_anchor, e.v_attach, e.t_attach
+            length = _stretched_length(e, unstretched, H * H, inv_ea)
+        neg = rise < 0
+        if neg.any():
+            va, vb = np.where(neg, -vb, va), np.where(neg, -va, vb)
+            ta, tb = np.where(neg, tb, ta), np.where(neg, ta, tb)
+            nx = neg[x]
+            dva, dvb = np.where(nx, -dvb, dva), np.where(nx, -dva, dvb)
+            dta, dtb = np.where(nx, dtb, dta), np.where(nx, dta, dtb)
+        if not valid.all():
+            nan, vx = np.nan, valid[x]
+            H, va, vb, ta, tb = (np.where(valid, a, nan) for a in (H, va, vb, ta, tb))
+            length, unstretched = np.where(valid, length, nan), np.where(valid, unstretched, nan)
+            dva, dvb, dta, dtb, dlength, dL0, dH = (
+                np.where(vx, a, nan) for a in (dva, dvb, dta, dtb, dlength, dL0, dH)
+            )
+    profile = CatenaryProfile(H, vb, va, tb, ta, length, np.array(unstretched))
+    derivatives = CatenaryDerivatives(dvb, dva, dlength, np.array(dL0), dtb, dta, dH)
+    return profile, derivatives, valid
+
+
+def catenary_from_chord_tension(
+    span: ArrayLike,
+    rise: ArrayLike,
+    unit_weight: ArrayLike,
+    ea: ArrayLike,
+    p: ArrayLike,
+    names: Sequence[str] | None = None,
+) -> tuple[CatenaryProfile, CatenaryDerivatives, BoolArray]:
+    """Catenary through B and A for a given chord tension ``p = H c / l``.
+
+    Regular for every span >= 0: at span 0 the cable hangs vertically (H = 0,
+    ``T_A - T_B = w L0`` toward the upper end) and the result is the limit of
+    span -> 0. ``ea = inf`` (every entry) gives the inelastic catenary in
+    closed form; otherwise (V_B, L0) come from Newton on Irvine's equations,
+    started from the inelastic catenary (an ``inf`` entry is solved with 1/EA = 0).
+
+    Args:
+        span: Horizontal distance l from B to A [m], >= 0.
+        rise: Height h of A above B [m].
+        unit_weight: Weight per unit length w [N/m], > 0.
+        ea: Axial stiffness EA [N], > 0 (``inf``: inextensible).
+        p: Chord tension [N]; entries <= 0, NaN or so small that the cable is
+            slack (``w c / (2 p) >= 300``) are not valid.
+        names: Cable names along the last axis, used in error messages.
+
+    Returns:
+        The profile, its derivatives with respect to (p, l, h), and ``valid``:
+        False where p is not valid, A coincides with B or the elastic solve
+        did not converge (those entries hold NaN).
+
+    Raises:
+        CatenaryError: NaN or inf in span, rise or w; span < 0, w <= 0, EA <= 0
+            (naming the cable and the values).
+    """
+    l, h, w, E, P = (np.asarray(x, dtype=float) for x in (span, rise, unit_weight, ea, p))  # noqa: E741
+    _check(names, span=l, rise=h, unit_weight=w, ea=E)
+    _positive("span", l, names, {"rise": h}, strict=False)
+    _positive("unit_weight", w, names, {"span": l})
+    _positive("ea", E, names, {"span": l})
+    shape = np.broadcast(l, h, w, E, P).shape
+    l, h, P = (np.broadcast_to(a, shape) for a in (l, h, P))  # noqa: E741
+    inv_ea = None if np.isinf(E).all() else _inverse_ea(E)
+    return _from_chord_tension(l, h, w, inv_ea, P)
+
+
+def _check_h(
+    l: FloatArray,  # noqa: E741
+    h: FloatArray,
+    w: FloatArray,
+    E: FloatArray,
+    H: FloatArray,
+    names: Sequence[str] | None,
+) -> None:
+    _check(names, span=l, rise=h, unit_weight=w, ea=E, H=H)
+    _positive("span", l, names, {"rise": h, "H": H})
+    _positive("unit_weight", w, names, {"span": l, "H": H})
+    _positive("H", H, names, {"span": l, "rise": h})
+    _positive("ea", E, names, {"span": l, "H": H})
+    lam = w * l / (2.0 * H)
+    if (lam >= SLACK_LAMBDA).any():
+        idx = tuple(int(i) for i in np.argwhere(np.broadcast_to(lam >= SLACK_LAMBDA, lam.shape))[0])
+        b = np.broadcast_arrays(l, H, w)
+        raise _fail(
+            f"H is too small for the span (w l / 2H >= {SLACK_LAMBDA:g}: the cable would be "
+            "exponentially long)",
+            idx,
+            names,
+            span=float(b[0][idx]),
+            H=float(b[1][idx]),
+            unit_weight=float(b[2][idx]),
+        )
+
+
+def _from_h(
+    span: ArrayLike,
+    rise: ArrayLike,
+    unit_weight: ArrayLike,
+    ea: ArrayLike,
+    horizontal: ArrayLike,
+    names: Sequence[str] | None,
+) -> tuple[CatenaryProfile, CatenaryDerivatives, BoolArray]:
+    """Catenary for a given H: the chord-tension solve with derivatives turned to (H, l, h)."""
+    l, h, w, E, H = (  # noqa: E741
+        np.asarray(x, dtype=float) for x in (span, rise, unit_weight, ea, horizontal)
+    )
+    _check_h(l, h, w, E, H, names)
+    shape = np.broadcast(l, h, w, E, H).shape
+    l, h, H = (np.broadcast_to(a, shape) for a in (l, h, H))  # noqa: E741
+    chord = np.hypot(l, h)
+    inv_ea = None if np.isinf(E).all() else _inverse_ea(E)
+    prof, der, valid = _from_chord_tension(l, h, w, inv_ea, H * chord / l)
+    # p = H c / l: dp/dH = c/l, dp/dl = -H h^2 / (c l^2), dp/dh = H h / (c l)
+    jac = np.zeros(shape + (3, 3))
+    jac[..., 0, 0] = chord / l
+    jac[..., 1, 0] = -H * h * h / (chord * l * l)
+    jac[..., 1, 1] = 1.0
+    jac[..., 2, 0] = H * h / (chord * l)
+    jac[..., 2, 2] = 1.0
+    converted = CatenaryDerivatives(*(np.einsum("...ij,...j->...i", jac, d) for d in der))
+    return prof._replace(horizontal=H.copy()), converted, valid
 
 
 def inelastic_catenary(
@@ -152,92 +547,11 @@ def inelastic_catenary(
         The profile and its derivatives with respect to (H, l, h).
 
     Raises:
-        CatenaryError: NaN, span <= 0, w <= 0 or H <= 0 (naming the cable and values).
+        CatenaryError: NaN, span <= 0, w <= 0, H <= 0 or ``w l / 2H >= 300``
+            (naming the cable and values).
     """
-    l, h, w, H = (np.asarray(x, dtype=float) for x in (span, rise, unit_weight, horizontal))  # noqa: E741
-    _check(names, span=l, rise=h, unit_weight=w, H=H)
-    _positive("span", l, names, {"rise": h, "H": H})
-    _positive("unit_weight", w, names, {"span": l, "H": H})
-    _positive("H", H, names, {"span": l, "rise": h})
-    lam = w * l / (2.0 * H)
-    if (lam > 350.0).any():
-        idx = tuple(int(i) for i in np.argwhere(np.broadcast_to(lam > 350.0, lam.shape))[0])
-        b = np.broadcast_arrays(l, H, w)
-        raise _fail(
-            "H is too small for the span (w l / 2H > 350: the cable would be exponentially long)",
-            idx,
-            names,
-            span=float(b[0][idx]),
-            H=float(b[1][idx]),
-            unit_weight=float(b[2][idx]),
-        )
-    sl, cl = np.sinh(lam), np.cosh(lam)
-    a = w * h / (2.0 * H * sl)
-    mu = np.arcsinh(a)
-    sm, cm = np.sinh(mu), np.cosh(mu)
-    vb, va = H * np.sinh(mu - lam), H * np.sinh(mu + lam)
-    tb, ta = H * np.cosh(mu - lam), H * np.cosh(mu + lam)
-    length = 2.0 * H / w * cm * sl
-    # derivatives of lambda and mu with respect to (H, l, h)
-    coth = cl / sl
-    dlam = np.stack(np.broadcast_arrays(-lam / H, w / (2.0 * H), 0.0 * lam), axis=-1)
-    da = np.stack(
-        np.broadcast_arrays(
-            a / H * (lam * coth - 1.0), -a * coth * w / (2.0 * H), w / (2.0 * H * sl)
-        ),
-        axis=-1,
-    )
-    dmu = da / cm[..., None]
-    dH = np.stack(np.broadcast_arrays(1.0, 0.0 * lam, 0.0 * lam), axis=-1)
-    e = (Ellipsis, None)
-    dvb = dH * np.sinh(mu - lam)[e] + H[e] * np.cosh(mu - lam)[e] * (dmu - dlam)
-    dva = dH * np.sinh(mu + lam)[e] + H[e] * np.cosh(mu + lam)[e] * (dmu + dlam)
-    dlen = (2.0 / w)[e] * (
-        dH * (cm * sl)[e] + H[e] * (sm * sl)[e] * dmu + H[e] * (cm * cl)[e] * dlam
-    )
-    Hb = np.broadcast_to(H, vb.shape)
-    profile = CatenaryProfile(Hb.copy(), vb, va, tb, ta, length, length.copy())
-    return profile, CatenaryDerivatives(dvb, dva, dlen, dlen.copy())
-
-
-def _irvine(
-    H: FloatArray, V: FloatArray, L0: FloatArray, w: FloatArray, inv_ea: FloatArray
-) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """X, Z and the Jacobian d(X, Z)/d(H, V, L0) ``(..., 2, 3)`` of Irvine's equations."""
-    vb = V - w * L0
-    ra, rb = V / H, vb / H
-    sa, sb = np.sqrt(1.0 + ra * ra), np.sqrt(1.0 + rb * rb)
-    X = H * L0 * inv_ea + H / w * (np.arcsinh(ra) - np.arcsinh(rb))
-    Z = L0 * inv_ea * (V - 0.5 * w * L0) + H / w * (sa - sb)
-    J = np.empty(np.broadcast(X, Z).shape + (2, 3))
-    J[..., 0, 0] = L0 * inv_ea + (np.arcsinh(ra) - np.arcsinh(rb) - ra / sa + rb / sb) / w
-    J[..., 0, 1] = (1.0 / sa - 1.0 / sb) / w
-    J[..., 0, 2] = H * inv_ea + 1.0 / sb
-    J[..., 1, 0] = (1.0 / sa - 1.0 / sb) / w
-    J[..., 1, 1] = L0 * inv_ea + (ra / sa - rb / sb) / w
-    J[..., 1, 2] = vb * inv_ea + rb / sb
-    return X, Z, J
-
-
-def _stretched(
-    H: FloatArray, V: FloatArray, L0: FloatArray, w: FloatArray, inv_ea: FloatArray
-) -> tuple[FloatArray, FloatArray]:
-    """Stretched arc length and its gradient with respect to (H, V, L0)."""
-    vb = V - w * L0
-    ta, tb = np.hypot(H, V), np.hypot(H, vb)
-    ash = np.arcsinh(V / H) - np.arcsinh(vb / H)
-    integral = V * ta - vb * tb + H * H * ash  # 2 w * int T ds0
-    length = L0 + inv_ea * integral / (2.0 * w)
-    # d(integral): d/dV [V T + H^2 asinh(V/H)] = 2 T ; d/dH = 2 H asinh(V/H)
-    g = np.empty(length.shape + (3,))
-    g[..., 0] = inv_ea * (2.0 * H * ash) / (2.0 * w)
-    g[..., 1] = inv_ea * (2.0 * ta - 2.0 * tb) / (2.0 * w)
-    g[..., 2] = 1.0 + inv_ea * (2.0 * tb * w) / (2.0 * w)
-    return length, g
-
-
-def _inverse_ea(ea: FloatArray) -> FloatArray:
-    return np.where(np.isinf(ea), 0.0, 1.0 / np.where(np.isinf(ea), 1.0, ea))
+    prof, der, _ = _from_h(span, rise, unit_weight, math.inf, horizontal, names)
+    return prof, der
 
 
 def elastic_catenary_from_h(
@@ -268,59 +582,48 @@ def elastic_catenary_from_h(
     Raises:
         CatenaryError: Bad input, or the Newton solve did not converge.
     """
-    l, h, w, E, H = (  # noqa: E741
-        np.asarray(x, dtype=float) for x in (span, rise, unit_weight, ea, horizontal)
-    )
-    _check(names, span=l, rise=h, unit_weight=w, ea=E, H=H)
-    _positive("ea", E, names, {"span": l, "H": H})
-    prof, der = inelastic_catenary(l, h, w, H, names)
-    if np.isinf(E).all():
-        return prof, der
-    l, h, w, E, H = np.broadcast_arrays(l, h, w, E, H)  # noqa: E741
-    inv_ea = _inverse_ea(E)
-    V = prof.v_anchor.copy()
-    L0 = prof.length / (1.0 + 0.5 * (prof.tension_anchor + prof.tension_attach) * inv_ea)
-    for _ in range(NEWTON_ITERATIONS):
-        X, Z, J = _irvine(H, V, L0, w, inv_ea)
-        rx, rz = X - l, Z - h
-        a, b, c, d = J[..., 0, 1], J[..., 0, 2], J[..., 1, 1], J[..., 1, 2]
-        det = a * d - b * c
-        dV = -(d * rx - b * rz) / det
-        dL = -(-c * rx + a * rz) / det
-        V, L0 = V + dV, L0 + dL
-        if (np.abs(dV) <= NEWTON_TOL * np.maximum(np.abs(V), H)).all() and (
-            np.abs(dL) <= NEWTON_TOL * L0
-        ).all():
-            break
-    else:
-        bad = ~(np.abs(dL) <= 1e-10 * L0)
-        if bad.any():
-            idx = tuple(int(i) for i in np.argwhere(bad)[0])
-            raise _fail(
-                "the elastic catenary for this H did not converge",
-                idx,
-                names,
-                span=float(l[idx]),
-                rise=float(h[idx]),
-                H=float(H[idx]),
-            )
-    X, Z, J = _irvine(H, V, L0, w, inv_ea)
+    prof, der, valid = _from_h(span, rise, unit_weight, ea, horizontal, names)
+    if not valid.all():
+        idx = tuple(int(i) for i in np.argwhere(~valid)[0])
+        b = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (span, rise, horizontal)))
+        raise _fail(
+            "the elastic catenary for this H did not converge",
+            idx,
+            names,
+            span=float(b[0][idx]),
+            rise=float(b[1][idx]),
+            H=float(b[2][idx]),
+        )
+    return prof, der
+
+
+def _irvine(
+    H: FloatArray, V: FloatArray, L0: FloatArray, w: FloatArray, inv_ea: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """X, Z and the Jacobian d(X, Z)/d(H, V, L0) ``(..., 2, 3)`` of Irvine's equations."""
     vb = V - w * L0
-    length, g = _stretched(H, V, L0, w, inv_ea)
-    # implicit derivatives of (V, L0) with respect to (H, l, h): G = (X - l, Z - h) = 0
-    Jy = J[..., :, 1:]  # d G / d(V, L0)
-    rhs = np.zeros(J.shape[:-2] + (2, 3))
-    rhs[..., :, 0] = -J[..., :, 0]
-    rhs[..., 0, 1] = 1.0
-    rhs[..., 1, 2] = 1.0
-    dy = np.asarray(np.linalg.solve(Jy, rhs), dtype=np.float64)  # (..., 2, 3): d V, d L0
-    dV, dL0 = dy[..., 0, :], dy[..., 1, :]
-    dH = np.zeros_like(dV)
-    dH[..., 0] = 1.0
-    dvb = dV - w[..., None] * dL0
-    dlen = g[..., 0:1] * dH + g[..., 1:2] * dV + g[..., 2:3] * dL0
-    profile = CatenaryProfile(H.copy(), vb, V, np.hypot(H, vb), np.hypot(H, V), length, L0)
-    return profile, CatenaryDerivatives(dvb, dV, dlen, dL0)
+    ra, rb = V / H, vb / H
+    sa, sb = np.sqrt(1.0 + ra * ra), np.sqrt(1.0 + rb * rb)
+    X = H * L0 * inv_ea + H / w * (np.arcsinh(ra) - np.arcsinh(rb))
+    Z = L0 * inv_ea * (V - 0.5 * w * L0) + H / w * (sa - sb)
+    J = np.empty(np.broadcast(X, Z).shape + (2, 3))
+    J[..., 0, 0] = L0 * inv_ea + (np.arcsinh(ra) - np.arcsinh(rb) - ra / sa + rb / sb) / w
+    J[..., 0, 1] = (1.0 / sa - 1.0 / sb) / w
+    J[..., 0, 2] = H * inv_ea + 1.0 / sb
+    J[..., 1, 0] = (1.0 / sa - 1.0 / sb) / w
+    J[..., 1, 1] = L0 * inv_ea + (ra / sa - rb / sb) / w
+    J[..., 1, 2] = vb * inv_ea + rb / sb
+    return X, Z, J
+
+
+def _stretched(
+    H: FloatArray, V: FloatArray, L0: FloatArray, w: FloatArray, inv_ea: FloatArray
+) -> FloatArray:
+    """Stretched arc length L0 + (1/EA) int T ds0 [m]."""
+    vb = V - w * L0
+    ta, tb = np.hypot(H, V), np.hypot(H, vb)
+    ash = np.arcsinh(V / H) - np.arcsinh(vb / H)
+    return np.asarray(L0 + inv_ea * (V * ta - vb * tb + H * H * ash) / (2.0 * w))
 
 
 def elastic_catenary(
@@ -375,7 +678,7 @@ def elastic_catenary(
             span=float(l[idx]),
             rise=float(h[idx]),
         )
-    # start: inelastic catenary of length max(L0, 1.0001 chord) (1-D Newton in log H)
+    # start: inelastic catenary of length max(L0, 1.0001 chord) (1-D Newton in lambda)
     target = np.where(taut, chord * (1.0 + 1e-4), L0)
     ratio = np.sqrt(np.maximum(target**2 - h**2, 0.0)) / l  # = sinh(lam)/lam
     lam = np.sqrt(6.0 * np.maximum(ratio - 1.0, 1e-12))  # small-lambda guess
@@ -425,7 +728,7 @@ def elastic_catenary(
             )
     X, Z, J = _irvine(H, V, L0, w, inv_ea)
     vb = V - w * L0
-    length, _ = _stretched(H, V, L0, w, inv_ea)
+    length = _stretched(H, V, L0, w, inv_ea)
     profile = CatenaryProfile(H, vb, V, np.hypot(H, vb), np.hypot(H, V), length, L0)
     return profile, J[..., :, :2]
 
@@ -436,7 +739,8 @@ def plane_geometry(
     """Span, rise and horizontal unit vector from B toward A of world points ``(..., 3)``.
 
     Returns:
-        ``span (...)`` [m], ``rise (...)`` [m], ``e (..., 3)`` (z component 0).
+        ``span (...)`` [m], ``rise (...)`` [m], ``e (..., 3)`` (z component 0;
+        the zero vector where the span is 0).
     """
     d = np.asarray(anchor, dtype=float) - np.asarray(attach, dtype=float)
     span = np.hypot(d[..., 0], d[..., 1])
@@ -445,6 +749,23 @@ def plane_geometry(
     e[..., 0] = d[..., 0] / safe
     e[..., 1] = d[..., 1] / safe
     return span, d[..., 2], e
+
+
+def _asinh_difference(
+    H: FloatArray, v1: FloatArray, v2: FloatArray, t1: FloatArray, t2: FloatArray
+) -> FloatArray:
+    """asinh(v2/H) - asinh(v1/H) for v2 >= v1 (t = sqrt(H^2 + v^2)), also at H = 0.
+
+    It is ``log1p((v2 - v1)(1 + |m|) / N)`` with ``m = (v1 + v2)/(t1 + t2)`` and
+    N = v1 + t1 (m >= 0) or t2 - v2 (m < 0), N taken as H^2 / (t - v) where
+    its two terms would cancel: no cancellation anywhere.
+    """
+    m = (v1 + v2) / (t1 + t2)
+    up = m >= 0.0
+    v = np.where(up, v1, -v2)
+    t = np.where(up, t1, t2)
+    n = np.where(v >= 0.0, v + t, H * H / (t - v))
+    return np.asarray(np.log1p((v2 - v1) * (1.0 + np.abs(m)) / n))
 
 
 def catenary_shape(
@@ -458,9 +779,11 @@ def catenary_shape(
     """World points along catenaries, from the anchor A to the attachment B.
 
     Parametrised by the unstretched arc coordinate s0 from B (Irvine's
-    parametric solution; with ``ea = inf`` it is the arc length):
-    x(s0) = H s0/EA + (H/w)[asinh((V_B + w s0)/H) - asinh(V_B/H)],
-    z(s0) = (V_B s0 + w s0^2/2)/EA + (H/w)[sqrt(1 + ((V_B + w s0)/H)^2) - sqrt(1 + (V_B/H)^2)].
+    parametric solution; with ``ea = inf`` it is the arc length), with
+    V(s0) = V_B + w s0 and T = sqrt(H^2 + V^2):
+    x(s0) = H s0/EA + (H/w)[asinh(V(s0)/H) - asinh(V_B/H)],
+    z(s0) = (V_B s0 + w s0^2/2)/EA + (T(s0) - T_B)/w,
+    both evaluated in a form regular at H = 0 (a vertical cable: x = 0).
 
     Args:
         anchor: A, ``(..., 3)`` [m].
@@ -481,20 +804,26 @@ def catenary_shape(
     inv_ea = _inverse_ea(np.asarray(ea, dtype=float))[..., None]
     H = profile.horizontal[..., None]
     vb = profile.v_attach[..., None]
+    tb = profile.tension_attach[..., None]
     s0 = profile.unstretched[..., None] * np.linspace(1.0, 0.0, num)
-    x = H * s0 * inv_ea + H / w * (np.arcsinh((vb + w * s0) / H) - np.arcsinh(vb / H))
-    z = (vb * s0 + 0.5 * w * s0**2) * inv_ea + H / w * (
-        np.sqrt(1.0 + ((vb + w * s0) / H) ** 2) - np.sqrt(1.0 + (vb / H) ** 2)
-    )
+    v = vb + w * s0
+    t = np.sqrt(H * H + v * v)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ash = _asinh_difference(H, vb, v, tb, t)
+        x = np.where(H > 0.0, H * (s0 * inv_ea + ash / w), 0.0)
+    z = (vb * s0 + 0.5 * w * s0**2) * inv_ea + s0 * (vb + v) / (tb + t)
     return B[..., None, :] + x[..., None] * e[..., None, :] + z[..., None] * np.array([0, 0, 1.0])
 
 
 class Catenary(CableModel):
     """Heavy-cable model: each cable hangs as a (possibly elastic) catenary.
 
-    The model parameter of a cable is its horizontal tension H [N]. The force
-    on the attachment B is ``H e + V_B z`` (e: horizontal unit vector from B
-    toward the anchor); the force on the anchor is ``-H e - V_A z``.
+    The model parameter of a cable is its chord tension ``p = H c / l`` [N]
+    (H the horizontal tension, c the chord, l the span): finite for a
+    vertical cable, and the tension itself in the weightless limit. The
+    force on the attachment B is ``H e + V_B z`` (e: horizontal unit vector
+    from B toward the anchor; ``H e = p (A - B)_xy / c``, so e is never
+    needed) and the force on the anchor is ``-H e - V_A z``.
 
     Args:
         unit_weight: Weight per unit length of each cable, ``(m,)`` [N/m], > 0.
@@ -503,6 +832,7 @@ class Catenary(CableModel):
     """
 
     name = "catenary"
+    multi_span = False
 
     def __init__(
         self,
@@ -528,6 +858,19 @@ class Catenary(CableModel):
                     cable=self.names[i],
                     values={"ea": float(ei)},
                 )
+        self._inv_ea = _inverse_ea(self.ea)
+
+    @classmethod
+    def from_cables(cls, cables: Sequence[Cable]) -> Catenary:
+        """From the spec's ``unit_weight``, ``ea`` and ``name`` of each cable."""
+        return cls(
+            [c.unit_weight for c in cables], [c.ea for c in cables], [c.name for c in cables]
+        )
+
+    def for_spans(self, span_cable: NDArray[np.int_]) -> Catenary:
+        """The model with cable ``span_cable[k]``'s unit weight, EA and name for span k."""
+        idx = np.asarray(span_cable, dtype=int)
+        return Catenary(self.unit_weight[idx], self.ea[idx], [self.names[i] for i in idx])
 
     @property
     def elastic(self) -> bool:
@@ -535,55 +878,119 @@ class Catenary(CableModel):
         return bool(np.isfinite(self.ea).any())
 
     def state(self, anchor: ArrayLike, attach: ArrayLike, parameter: ArrayLike) -> CableState:
-        """Forces and lengths for horizontal tensions ``parameter`` ``(..., m)`` [N]."""
-        span, rise, e = plane_geometry(anchor, attach)
-        H = np.asarray(parameter, dtype=float)
-        if self.elastic:
-            prof, der = elastic_catenary_from_h(
-                span, rise, self.unit_weight, self.ea, H, self.names
-            )
-        else:
-            prof, der = inelastic_catenary(span, rise, self.unit_weight, H, self.names)
-        z = np.array([0.0, 0.0, 1.0])
-        force = prof.horizontal[..., None] * e + prof.v_attach[..., None] * z
-        dforce = e + der.v_attach[..., 0, None] * z
-        anchor_force = -prof.horizontal[..., None] * e - prof.v_anchor[..., None] * z
-        danchor = -e - der.v_anchor[..., 0, None] * z
+        """Forces and lengths for chord tensions ``parameter`` ``(..., m)`` [N].
+
+        Never raises for per-entry values: NaN points, p <= 0 or too small
+        (slack), coinciding ends or a non-converged elastic solve give
+        ``valid = False`` and NaN. Derivatives are with respect to p.
+        """
+        d = np.subtract(anchor, attach, dtype=float)
+        w = self.unit_weight
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            dxy = d[..., :2]
+            span = np.hypot(d[..., 0], d[..., 1])
+            rise = d[..., 2]
+            chord = np.hypot(span, rise)
+            p = np.asarray(parameter, dtype=float) + np.zeros_like(chord)
+            valid = _valid_lambda(w, chord, p)
+            if not valid.all():
+                p = np.where(valid, p, np.nan)
+            arise = np.abs(rise)
+            c = _inelastic(span, arise, chord, w, p)
+            H = c.horizontal
+            inv_p = 1.0 / p
+            dH = H * inv_p
+            if self.elastic:
+                e, unstretched, ok = _elastic(c, arise, chord, w, self._inv_ea, p)
+                valid &= ok
+                dva, dta, dvb, dtb, _, _ = _elastic_tangent(
+                    e, unstretched, H, w, self._inv_ea, dH, -chord * inv_p * inv_p, 0.0
+                )
+                va, ta, vb, tb = e.v_anchor, e.t_anchor, e.v_attach, e.t_attach
+                length = _stretched_length(e, unstretched, H * H, self._inv_ea)
+            else:
+                dlam = -c.lam * inv_p
+                dK = -c.k * c.ch / c.sh * dlam
+                dva, dta, dvb, dtb, _ = _inelastic_tangent(c, w, dlam, dH, dK)
+                va, ta, vb, tb, length = c.v_far, c.t_far, c.v_near, c.t_near, c.length
+                unstretched = length.copy()
+            neg = rise < 0
+            if neg.any():
+                va, vb, dva, dvb = (
+                    np.where(neg, -vb, va),
+                    np.where(neg, -va, vb),
+                    np.where(neg, -dvb, dva),
+                    np.where(neg, -dva, dvb),
+                )
+                ta, tb, dta, dtb = (
+                    np.where(neg, tb, ta),
+                    np.where(neg, ta, tb),
+                    np.where(neg, dtb, dta),
+                    np.where(neg, dta, dtb),
+                )
+            u = dxy / chord[..., None]
+            if not valid.all():
+                nan = np.nan
+                H, va, vb, ta, tb, dva, dvb, dta, dtb = (
+                    np.where(valid, a, nan) for a in (H, va, vb, ta, tb, dva, dvb, dta, dtb)
+                )
+                length, unstretched = (
+                    np.where(valid, length, nan),
+                    np.where(valid, unstretched, nan),
+                )
+                u = np.where(valid[..., None], u, nan)
+            shape = d.shape
+            force = np.empty(shape)
+            dforce = np.empty(shape)
+            force[..., :2] = p[..., None] * u
+            force[..., 2] = vb
+            dforce[..., :2] = u
+            dforce[..., 2] = dvb
+            anchor_force = -force
+            anchor_force[..., 2] = -va
+            danchor = -dforce
+            danchor[..., 2] = -dva
         return CableState(
             force=force,
             dforce=dforce,
             anchor_force=anchor_force,
             danchor_force=danchor,
-            tension=prof.tension_attach,
-            anchor_tension=prof.tension_anchor,
-            horizontal=prof.horizontal,
-            length=prof.length,
-            unstretched=prof.unstretched,
-            dtension=(prof.horizontal + prof.v_attach * der.v_attach[..., 0]) / prof.tension_attach,
-            danchor_tension=(prof.horizontal + prof.v_anchor * der.v_anchor[..., 0])
-            / prof.tension_anchor,
+            tension=tb,
+            anchor_tension=ta,
+            horizontal=H,
+            length=length,
+            unstretched=unstretched,
+            dtension=dtb,
+            danchor_tension=dta,
+            valid=valid,
         )
 
-    def parameter_from_tension(
-        self, anchor: ArrayLike, attach: ArrayLike, tension: ArrayLike
-    ) -> FloatArray:
-        """Horizontal tension of a straight cable of tension ``tension``: a start for H."""
-        span, rise, _ = plane_geometry(anchor, attach)
-        return np.asarray(tension, dtype=float) * span / np.hypot(span, rise)
-
     def minimum_parameter(self, anchor: ArrayLike, attach: ArrayLike) -> FloatArray:
-        """H below which the catenary is exponentially long (w l / 2H > 300) [N]."""
-        span, _, _ = plane_geometry(anchor, attach)
-        return self.unit_weight * span / 600.0
+        """Chord tension below which the catenary is slack (w c / 2p >= 300): w c / 600 [N]."""
+        d = np.subtract(anchor, attach, dtype=float)
+        chord = np.sqrt(np.einsum("...k,...k->...", d, d))
+        return np.asarray(0.5 * self.unit_weight * chord / SLACK_LAMBDA)
+
+    def profile(
+        self, anchor: ArrayLike, attach: ArrayLike, parameter: ArrayLike
+    ) -> tuple[CatenaryProfile, BoolArray]:
+        """Profiles of the cables at chord tensions ``parameter`` ``(..., m)`` [N], and ``valid``.
+
+        Invalid entries (see :meth:`state`) are NaN; never raises for them.
+        """
+        span, rise, _ = plane_geometry(anchor, attach)
+        p = np.asarray(parameter, dtype=float) + np.zeros_like(span)
+        inv_ea = self._inv_ea if self.elastic else None
+        prof, _, valid = _from_chord_tension(span, rise, self.unit_weight, inv_ea, p)
+        return prof, valid
 
     def shape(
         self, anchor: ArrayLike, attach: ArrayLike, parameter: ArrayLike, num: int = 50
     ) -> FloatArray:
-        """Points ``(..., m, num, 3)`` along each cable, anchor first."""
-        span, rise, _ = plane_geometry(anchor, attach)
-        H = np.asarray(parameter, dtype=float)
-        if self.elastic:
-            prof, _ = elastic_catenary_from_h(span, rise, self.unit_weight, self.ea, H, self.names)
-        else:
-            prof, _ = inelastic_catenary(span, rise, self.unit_weight, H, self.names)
+        """Points ``(..., m, num, 3)`` along each cable at chord tensions ``parameter`` [N].
+
+        Anchor first; a vertical cable (span 0) is a vertical line of points;
+        invalid entries (see :meth:`state`) are NaN.
+        """
+        prof, _ = self.profile(anchor, attach, parameter)
         return catenary_shape(anchor, attach, self.unit_weight, prof, self.ea, num)

@@ -163,17 +163,19 @@ def test_cogiro8_within_bounds_and_min_norm(cogiro):
 
 def test_cogiro8_catenary(cogiro):
     q, v, a = cogiro_circle(21)
-    lo, hi = 255.0, 5000.0  # H >= 255 N is active on part of the circle
+    lo, hi = 260.0, 5000.0  # T >= 260 N is active on part of the circle
     st = inverse_dynamics(cogiro, q, v, a, "straight", tension_bounds=(lo, hi))
     sol = inverse_dynamics(cogiro, q, v, a, "catenary", tension_bounds=(lo, hi))
     assert sol.feasible.all()
     assert sol.residual.max() <= 1e-10
-    assert (sol.horizontal >= lo - 1e-6).all() and (sol.anchor_tensions <= hi).all()
-    assert (sol.horizontal <= lo + 1e-6).any()
+    # bounds hold for the tension at both ends (not for H)
+    ends = np.stack([sol.tensions, sol.anchor_tensions])
+    assert (ends >= lo - 1e-6).all() and (ends <= hi).all()
+    assert (ends.min(axis=0) <= lo + 1e-6).any()
     assert (sol.unstretched < sol.lengths).all()  # elastic: stretched by the tension
     assert np.abs(sol.tensions - st.tensions).max() > 0.1  # light cables: a small change
-    # infeasible where H >= 270 N cannot hold: flagged with a cable, tensions NaN
-    bad = inverse_dynamics(cogiro, q, v, a, "catenary", tension_bounds=(270.0, hi))
+    # infeasible where T >= 280 N cannot hold: flagged with a cable, tensions NaN
+    bad = inverse_dynamics(cogiro, q, v, a, "catenary", tension_bounds=(280.0, hi))
     assert not bad.feasible.all()
     k = int(np.argmin(bad.feasible))
     assert "sequential QP" in bad.reason[k] and "cable 'c" in bad.reason[k]
@@ -205,7 +207,7 @@ def test_bad_input(cdpr):
     z = np.zeros(6)
     with pytest.raises(
         CableModelError,
-        match=r"unknown cable model 'catenery' \(did you mean 'catenary'\?\); valid: 'straight', 'catenary'",
+        match=r"unknown cable model 'catenery' \(did you mean 'catenary'\?\); valid: 'catenary', 'elastic', 'straight'",
     ):
         inverse_dynamics(cdpr, q, z, z, "catenery")
     with pytest.raises(TensionBoundsError, match=r"cable 'c1': t_min = 10.0 N > t_max = 5.0 N"):
@@ -215,7 +217,10 @@ def test_bad_input(cdpr):
     with pytest.raises(ConfigurationError, match=r"non-finite value \(nan\) at index 2 \('z'\)"):
         inverse_dynamics(cdpr, bad, z, z, "catenary")
     with pytest.raises(ConfigurationError, match="same number of samples"):
-        inverse_dynamics(cdpr, np.stack([q, q]), z, z)
+        inverse_dynamics(cdpr, np.stack([q, q]), np.zeros((3, 6)), z)
+    # one v and a (or the scalar 0) serve every sample of a batch
+    both = inverse_dynamics(cdpr, np.stack([q, q]), 0, z)
+    np.testing.assert_array_equal(both.tensions[0], both.tensions[1])
 
 
 def test_reproduction_csv_columns(tmp_path):

@@ -56,7 +56,10 @@ def test_inelastic_derivatives_match_finite_differences(cables):
         return inelastic_catenary(l_, r_, W, h_)[0]
 
     _, d = inelastic_catenary(span, rise, W, H)
-    for field in ("v_attach", "v_anchor", "length"):
+    np.testing.assert_allclose(
+        d.horizontal, np.broadcast_to([1.0, 0.0, 0.0], d.horizontal.shape), atol=1e-12
+    )
+    for field in ("v_attach", "v_anchor", "length", "tension_attach", "tension_anchor"):
         for k in range(3):
             fd = _fd(fun, [H, span, rise], k, field)
             an = getattr(d, field)[..., k]
@@ -71,7 +74,14 @@ def test_elastic_derivatives_match_finite_differences(cables):
         return elastic_catenary_from_h(l_, r_, W, ea, h_)[0]
 
     _, d = elastic_catenary_from_h(span, rise, W, ea, H)
-    for field in ("v_attach", "v_anchor", "length", "unstretched"):
+    for field in (
+        "v_attach",
+        "v_anchor",
+        "length",
+        "unstretched",
+        "tension_attach",
+        "tension_anchor",
+    ):
         for k in range(3):
             fd = _fd(fun, [H, span, rise], k, field)
             an = getattr(d, field)[..., k]
@@ -145,22 +155,41 @@ def test_catenary_model_forces_and_derivatives():
     rng = np.random.default_rng(3)
     A = rng.uniform(-100, 100, (5, 6, 3)) + [0, 0, 200]
     B = rng.uniform(-5, 5, (5, 6, 3))
+    span, rise, e = plane_geometry(A, B)
     H = rng.uniform(1e3, 1e4, (5, 6))
+    p = H * np.hypot(span, rise) / span  # the chord tension [N]
     for ea in (math.inf, 1e6):
         model = Catenary(np.full(6, W), ea)
-        s = model.state(A, B, H)
+        s = model.state(A, B, p)
+        assert s.valid.all()
+        # the parameter is the chord tension: the horizontal tension is p span / chord
+        np.testing.assert_allclose(s.horizontal, H, rtol=1e-14)
+        np.testing.assert_allclose(s.force[..., :2], H[..., None] * e[..., :2], rtol=1e-13)
+        ref, _ = elastic_catenary_from_h(span, rise, W, ea, H)
+        np.testing.assert_allclose(s.force[..., 2], ref.v_attach, rtol=1e-12)
+        np.testing.assert_allclose(s.anchor_tension, ref.tension_anchor, rtol=1e-12)
+        np.testing.assert_allclose(s.unstretched, ref.unstretched, rtol=1e-12)
         # the force on B has horizontal part H e and tension |F|
         np.testing.assert_allclose(np.linalg.norm(s.force, axis=-1), s.tension, rtol=1e-13)
         np.testing.assert_allclose(np.linalg.norm(s.anchor_force, axis=-1), s.anchor_tension)
         # the cable's weight: F_B + F_A = -(weight) z ... forces of the cable on its ends
         weight = W * s.unstretched
         np.testing.assert_allclose((s.force + s.anchor_force)[..., 2], -weight, rtol=1e-9)
+        np.testing.assert_allclose((s.force + s.anchor_force)[..., :2], 0.0, atol=1e-9)
         eps = 1e-3
-        sp_, sm_ = model.state(A, B, H + eps), model.state(A, B, H - eps)
+        sp_, sm_ = model.state(A, B, p + eps), model.state(A, B, p - eps)
         np.testing.assert_allclose(s.dforce, (sp_.force - sm_.force) / (2 * eps), atol=1e-7)
+        np.testing.assert_allclose(
+            s.danchor_force, (sp_.anchor_force - sm_.anchor_force) / (2 * eps), atol=1e-7
+        )
         np.testing.assert_allclose(s.dtension, (sp_.tension - sm_.tension) / (2 * eps), atol=1e-7)
-        pts = model.shape(A, B, H, num=11)
+        np.testing.assert_allclose(
+            s.danchor_tension, (sp_.anchor_tension - sm_.anchor_tension) / (2 * eps), atol=1e-7
+        )
+        pts = model.shape(A, B, p, num=11)
         assert pts.shape == (5, 6, 11, 3)
+        np.testing.assert_allclose(pts[..., 0, :], A, atol=1e-9)
+        np.testing.assert_allclose(pts[..., -1, :], B, atol=1e-9)
 
 
 def test_straight_model():

@@ -1,0 +1,308 @@
+"""Inverse dynamics on the one cable core: every route, every model, per-sample verdicts.
+
+Each of the five findings of the core issue is a regression test here.
+"""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+import cablekit
+from cablekit.control import inverse_dynamics
+from cablekit.control.stiffness import balancing_tensions
+from cablekit.errors import CableModelError
+from cablekit.kinematics.cables import CABLE_MODELS, Elastic, Straight, register
+
+#: yaw at which the cdpr6 wrench matrix is singular (the rest of q at the spec's rest pose).
+SINGULAR_YAW = 0.7025247687024996
+
+
+@pytest.fixture(scope="module")
+def cdpr():
+    return cablekit.load_robot("cdpr6")
+
+
+@pytest.fixture(scope="module")
+def cogiro():
+    return cablekit.load_robot("cogiro8")
+
+
+@pytest.fixture(scope="module")
+def arm():
+    return cablekit.load_robot("arm8")
+
+
+def with_cables(robot, **changes):
+    cables = [dataclasses.replace(c, **changes) for c in robot.cables]
+    return cablekit.CableRobot.from_urdf(
+        robot.urdf_path, cables, name=robot.name, gravity=robot.gravity,
+        neutral=robot.neutral(),
+    )  # fmt: skip
+
+
+def hanging_robot(span, mass=6.0, height=10.0, unit_weight=3.7, ea="inf", bounds=(0.0, 1e5)):
+    """A mass on a vertical prismatic joint, hung from one cable whose anchor is offset by span."""
+    urdf = f"""<robot name="hang">
+      <link name="world"/>
+      <link name="slider"><inertial><mass value="{mass}"/><origin xyz="0 0 0"/>
+        <inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>
+      <link name="anchor_link"/>
+      <joint name="z" type="prismatic"><parent link="world"/><child link="slider"/>
+        <axis xyz="0 0 1"/><limit lower="-100" upper="100" effort="1e9" velocity="10"/></joint>
+      <joint name="anchor_fix" type="fixed"><parent link="world"/><child link="anchor_link"/>
+        <origin xyz="{span} 0 {height}"/></joint>
+    </robot>"""
+    cable = cablekit.Cable(
+        "c1", ("anchor_link", "slider"), unit_weight=unit_weight, ea=float(ea),
+        tension_min=bounds[0], tension_max=bounds[1],
+    )  # fmt: skip
+    return cablekit.load_robot(urdf, [cable], gravity=9.81)
+
+
+# -- finding 1: every route through one geometry path ---------------------------------
+
+
+def test_arm8_straight_inverse_dynamics_is_the_gravity_balance(arm):
+    rng = np.random.default_rng(2)
+    for q in [arm.neutral(), *rng.uniform(-0.5, 0.5, (3, 8))]:
+        zero = np.zeros(8)
+        sol = inverse_dynamics(arm, q, zero, zero, "straight", tension_bounds=(20.0, 800.0))
+        ref = balancing_tensions(arm, q, t_min=20.0)
+        assert sol.feasible[0] and ref.feasible[0]
+        np.testing.assert_allclose(sol.tensions, ref.tensions, rtol=1e-9, atol=1e-9)
+        np.testing.assert_array_equal(sol.tensions, sol.anchor_tensions)
+        # -J_l^T t = g: the cables hold the arm up
+        jl = arm.cable_jacobian(q)
+        np.testing.assert_allclose(-jl.T @ sol.tensions[0], arm.generalized_gravity(q), atol=1e-9)
+        np.testing.assert_allclose(sol.lengths[0], arm.cable_lengths(q), rtol=1e-15)
+    assert np.isnan(sol.platform_wrench).all()
+
+
+def test_catenary_on_routed_cables_names_the_cable(arm):
+    with pytest.raises(cablekit.ConfigurationError, match="m2_c0.*4 frames"):
+        inverse_dynamics(arm, arm.neutral(), np.zeros(8), np.zeros(8), "catenary")
+
+
+# -- the wrench matrix and the platform wrench ----------------------------------------
+
+
+def test_wrench_matrix_times_tensions_is_the_platform_wrench(cdpr, cogiro):
+    rng = np.random.default_rng(3)
+    for robot, z in ((cdpr, 150.0), (cogiro, 2.0)):
+        q = np.tile(robot.neutral(), (5, 1))
+        q[:, :2] += rng.uniform(-1, 1, (5, 2))
+        q[:, 2] = z
+        v, a = rng.normal(0, 0.1, (5, 6)), rng.normal(0, 0.1, (5, 6))
+        for model in ("straight", "catenary"):
+            sol = inverse_dynamics(robot, q, v, a, model)
+            assert sol.feasible.all(), sol.reason
+            if model == "straight":
+                W = robot.wrench_matrix(q)
+                wrench = np.einsum("nkm,nm->nk", W, sol.tensions)
+                np.testing.assert_allclose(sol.platform_wrench, wrench, rtol=1e-12, atol=1e-9)
+            # J_platform^T wrench = tau: the wrench does the dynamics
+            jac = robot.frame_jacobian(q, "platform")
+            gen = np.einsum("nkv,nk->nv", jac, sol.platform_wrench)
+            np.testing.assert_allclose(gen, sol.wrench, rtol=0, atol=1e-9 * np.abs(sol.wrench).max())
+
+
+def test_static_platform_wrench_is_the_weight(cdpr):
+    q = cdpr.neutral()
+    sol = inverse_dynamics(cdpr, q, np.zeros(6), np.zeros(6), "straight")
+    np.testing.assert_allclose(sol.platform_wrench[0], [0, 0, 1200 * 9.8, 0, 0, 0], atol=1e-8)
+
+
+def test_results_unchanged_against_an_independent_solve(cdpr):
+    # straight cdpr6: W_gen t = tau solved with numpy from the public geometry
+    q = np.tile(cdpr.neutral(), (4, 1))
+    q[:, 0] += np.arange(4)
+    zero = np.zeros((4, 6))
+    sol = inverse_dynamics(cdpr, q, zero, zero, "straight")
+    for k in range(4):
+        W = -cdpr.cable_jacobian(q[k]).T
+        t = np.linalg.solve(W, cdpr.rnea(q[k], zero[k], zero[k]))
+        np.testing.assert_allclose(sol.tensions[k], t, rtol=1e-12)
+
+
+# -- finding 2 and 3: per sample, never per batch ------------------------------------------
+
+
+def singular_batch(cdpr):
+    q = np.tile(cdpr.neutral(), (5, 1))
+    q[:, 0] += np.arange(5) * 0.5
+    q[2:4, 0] = cdpr.neutral()[0]
+    q[2, 3] = SINGULAR_YAW - 1e-7  # cond(W) ~ 2e8
+    q[3, 3] = SINGULAR_YAW - 1e-5  # cond(W) ~ 2e6
+    return q
+
+
+@pytest.mark.parametrize("model", ["straight", "catenary"])
+def test_a_singular_pose_fails_alone(cdpr, model):
+    q = singular_batch(cdpr)
+    v = np.zeros_like(q)
+    assert np.linalg.cond(cdpr.wrench_matrix(q[3])) > 1e6
+    sol = inverse_dynamics(cdpr, q, v, v, model)
+    assert not sol.feasible[2] and sol.reason[2]
+    assert np.isnan(sol.residual[2]) or sol.residual[2] < 1e-6
+    for k in (0, 1, 4):
+        assert sol.feasible[k], sol.reason[k]
+    for k in range(5):
+        alone = inverse_dynamics(cdpr, q[k : k + 1], v[k : k + 1], v[k : k + 1], model)
+        for field in ("tensions", "anchor_tensions", "horizontal", "lengths", "residual"):
+            np.testing.assert_array_equal(getattr(sol, field)[k], getattr(alone, field)[0])
+        assert sol.feasible[k] == alone.feasible[0] and sol.reason[k] == alone.reason[0]
+
+
+def test_non_converged_samples_have_nan_residual(cdpr):
+    q = singular_batch(cdpr)
+    v = np.zeros_like(q)
+    sol = inverse_dynamics(cdpr, q, v, v, "catenary", max_iterations=1)
+    failed = ~sol.feasible
+    assert failed.any()
+    for k in np.flatnonzero(failed):
+        assert np.isnan(sol.residual[k]) or sol.residual[k] < 1.0, sol.residual[k]
+        assert np.isnan(sol.tensions[k]).all() or "tension" in sol.reason[k]
+
+
+def test_single_pose_call_agrees_with_a_batch_of_one(cdpr):
+    q = cdpr.neutral()
+    z = np.zeros(6)
+    for model in ("straight", "catenary"):
+        one = inverse_dynamics(cdpr, q, z, z, model)
+        batch = inverse_dynamics(cdpr, q[None], z[None], z[None], model)
+        np.testing.assert_allclose(one.tensions, batch.tensions, rtol=1e-12)
+
+
+# -- finding 4: heavy cables on a redundant robot -------------------------------------------
+
+
+@pytest.mark.parametrize("ea", [math.inf, 2e5])
+def test_cogiro8_catenary_never_raises_mid_batch(cogiro, ea):
+    robot = with_cables(cogiro, unit_weight=50.0, ea=ea)
+    rng = np.random.default_rng(6)
+    q = np.zeros((40, 6))
+    q[:, 0] = rng.uniform(-6, 6, 40)
+    q[:, 1] = rng.uniform(-4.5, 4.5, 40)
+    q[:, 2] = rng.uniform(0.5, 4.5, 40)
+    v = np.zeros_like(q)
+    sol = inverse_dynamics(robot, q, v, v, "catenary")
+    assert sol.feasible.any() and not sol.feasible.all()
+    lo, hi = robot.tension_bounds
+    for k in range(len(q)):
+        if sol.feasible[k]:
+            assert (sol.tensions[k] >= lo - 1e-6).all() and (sol.anchor_tensions[k] <= hi + 1e-6).all()
+            assert sol.residual[k] <= 1e-9
+        else:
+            assert "cable" in sol.reason[k] or "singular" in sol.reason[k], sol.reason[k]
+            assert "5.17e+07" not in sol.reason[k]
+    for k in range(0, 40, 7):
+        alone = inverse_dynamics(robot, q[k : k + 1], v[:1], v[:1], "catenary")
+        assert alone.feasible[0] == sol.feasible[k]
+        np.testing.assert_array_equal(alone.tensions[0], sol.tensions[k])
+
+
+# -- finding 5: bounds on the tension at both ends; vertical cables --------------------------
+
+
+def test_near_vertical_cable_tension_is_the_weight_it_holds():
+    mass, w, height = 6.0, 3.7, 10.0
+    results = []
+    for span in (1e-1, 1e-2, 1e-4, 1e-6, 1e-9, 0.0):
+        robot = hanging_robot(span, mass=mass, unit_weight=w, height=height)
+        sol = inverse_dynamics(robot, [0.0], [0.0], [0.0], "catenary")
+        assert sol.feasible[0], sol.reason
+        results.append((span, sol.tensions[0, 0], sol.anchor_tensions[0, 0], sol.lengths[0, 0]))
+    span, t_b, t_a, length = results[-1]
+    # span 0: a hanging straight cable holds the mass, the anchor also carries the cable
+    assert t_b == pytest.approx(mass * 9.81, rel=1e-9)
+    assert t_a == pytest.approx(mass * 9.81 + w * height, rel=1e-9)
+    assert length == pytest.approx(height, rel=1e-12)
+    for (s1, b1, a1, _), (s0, b0, a0, _) in zip(results[:-1], results[1:]):
+        # the difference shrinks with the span (continuous down to 0)
+        assert abs(b1 - b0) <= 10 * max(s1, 1e-9) * mass * 9.81
+    straight = inverse_dynamics(hanging_robot(1e-2, mass=mass), [0.0], [0.0], [0.0], "straight")
+    assert results[1][1] == pytest.approx(straight.tensions[0, 0], rel=1e-3)
+
+
+def test_bounds_apply_to_the_tension_at_both_ends():
+    mass, w, height = 6.0, 3.7, 10.0
+    t_b, t_a = mass * 9.81, mass * 9.81 + w * height
+    robot = hanging_robot(0.01, mass=mass, unit_weight=w, height=height, bounds=(0.0, 0.5 * (t_a + t_b)))
+    sol = inverse_dynamics(robot, [0.0], [0.0], [0.0], "catenary")
+    assert not sol.feasible[0]
+    assert "anchor tension" in sol.reason[0] and "above its maximum" in sol.reason[0]
+    robot = hanging_robot(0.01, mass=mass, unit_weight=w, height=height, bounds=(0.5 * (t_a + t_b), 1e5))
+    sol = inverse_dynamics(robot, [0.0], [0.0], [0.0], "catenary")
+    assert not sol.feasible[0]
+    assert "attachment tension" in sol.reason[0] and "below its minimum" in sol.reason[0]
+
+
+# -- cable models as an extension point ---------------------------------------------------
+
+
+def test_registry_is_what_inverse_dynamics_reads(cdpr):
+    assert set(CABLE_MODELS) >= {"straight", "elastic", "catenary"}
+
+    class DoubleStraight(Straight):
+        """A test model: twice the straight-line tension in the reported tension."""
+
+        name = "double_test"
+
+        def scaled(self, unit, tension):
+            state = super().scaled(unit, tension)
+            return state._replace(tension=2 * state.tension)
+
+    register(DoubleStraight)
+    try:
+        q, z = cdpr.neutral(), np.zeros(6)
+        sol = inverse_dynamics(cdpr, q, z, z, "double_test")
+        ref = inverse_dynamics(cdpr, q, z, z, "straight")
+        np.testing.assert_allclose(sol.tensions, 2 * ref.tensions)
+        assert sol.model == "double_test"
+    finally:
+        del CABLE_MODELS["double_test"]
+    with pytest.raises(CableModelError, match="did you mean 'elastic'"):
+        inverse_dynamics(cdpr, q, z, z, "elastc")
+
+
+def test_elastic_model_with_c_zero_is_straight_plus_stretch(arm):
+    q, z = arm.neutral(), np.zeros(8)
+    st = inverse_dynamics(arm, q, z, z, "straight", tension_bounds=(20.0, 800.0))
+    el = inverse_dynamics(arm, q, z, z, "elastic", tension_bounds=(20.0, 800.0))
+    np.testing.assert_array_equal(st.tensions, el.tensions)
+    ea = np.array([c.ea for c in arm.cables])
+    np.testing.assert_allclose(el.unstretched, el.lengths * np.exp(-el.tensions / ea), rtol=1e-14)
+    assert (el.unstretched < el.lengths).all()
+
+
+def test_elastic_law_and_its_stiffness():
+    model = Elastic([2.8e4, 2e5, 1e4], [0.0, 8.0, 30.0], [0.5, 0.0, 2.0], ["a", "b", "c"])
+    length, tension = np.array([0.3, 10.0, 4.0]), np.array([20.0, 500.0, 900.0])
+    run0 = model.unstretched_run(length, tension)
+    np.testing.assert_allclose(model.run_tension(length, run0), tension, rtol=1e-12)
+    h = 1e-7
+    fd = (model.run_tension(length + h, run0) - model.run_tension(length - h, run0)) / (2 * h)
+    np.testing.assert_allclose(fd, model.axial_stiffness(length, tension), rtol=1e-7)
+    # EA(T) = EA0 + c T: the tangent modulus grows with tension
+    ea_t = model.stiffness_ea(tension)
+    np.testing.assert_allclose(ea_t, [2.8e4, 2e5 + 8 * 500, 1e4 + 30 * 900])
+    np.testing.assert_allclose(model.axial_stiffness(length, tension), ea_t / (length + [0.5, 0, 2]))
+    with pytest.raises(cablekit.ConfigurationError, match="'b'.*ea"):
+        Elastic([1.0, math.inf], names=["a", "b"])
+
+
+def test_warm_start_gives_the_same_answer(cdpr):
+    t = np.linspace(0, 6, 7)
+    q = np.tile(cdpr.neutral(), (7, 1))
+    q[:, 0] += np.sin(t)
+    z = np.zeros_like(q)
+    cold = inverse_dynamics(cdpr, q, z, z, "catenary")
+    prev = None
+    for k in range(7):
+        sol = inverse_dynamics(cdpr, q[k], z[k], z[k], "catenary", start=prev)
+        np.testing.assert_allclose(sol.tensions[0], cold.tensions[k], rtol=1e-9)
+        prev = sol
+    with pytest.raises(cablekit.ConfigurationError, match="start"):
+        inverse_dynamics(cdpr, q[0], z[0], z[0], "catenary", start=np.ones(5))

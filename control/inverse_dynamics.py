@@ -262,7 +262,9 @@ def _resolve_model(robot: CableRobot, name: str | CableModelKind | CableModel) -
             f"{lengths[first]} frames (valid models for routed cables: "
             f"{', '.join(sorted(k for k, c in CABLE_MODELS.items() if c.multi_span))})"
         )
-    return cable_model(name, robot.cables)
+    if isinstance(name, CableModel):
+        return name
+    return robot.derived(("cable_model", str(key)), lambda: cable_model(str(key), robot.cables))
 
 
 def _bounds(
@@ -382,6 +384,10 @@ def inverse_dynamics(
     lo, hi = _bounds(robot, tension_bounds)
     n, m = len(qs), robot.num_cables
     p_start = _start_parameters(start, n, m)
+    if np.ndim(q) == 1 and robot.is_platform and m == robot.nv:
+        one = _one_pose(robot, model, qs[0], vs[0], acc[0], lo, hi, p_start, tol, max_iterations)
+        if one is not None:
+            return one
     tau = _rnea(robot, qs, vs, acc)
     cables = _Cables.of(robot, qs)
     scale = np.linalg.norm(tau, axis=1)
@@ -408,6 +414,102 @@ def inverse_dynamics(
         )
     return _sequential_qp(
         robot, model, cables, tau, scale, t_lin, p_start, lo, hi, tol, max_iterations
+    )
+
+
+def _one_pose(
+    robot: CableRobot,
+    model: CableModel,
+    q: FloatArray,
+    v: FloatArray,
+    a: FloatArray,
+    lo: FloatArray,
+    hi: FloatArray,
+    p_start: FloatArray | None,
+    tol: float,
+    max_iterations: int,
+) -> InverseDynamicsResult | None:
+    """One pose of a square platform robot on plain arrays, as a control loop calls it.
+
+    The same mathematics as the batched path with a fraction of its overhead
+    (results agree to rounding, ~1e-13 relative). Returns None, handing the
+    pose to the batched path, whenever anything is out of the ordinary
+    (a bound violated, a singular pose, an invalid cable state, no
+    convergence), so that the reasons come from one place.
+    """
+    tau = pin.rnea(robot.model, robot.data, q, v, a)
+    A, B, lever, jt = robot._platform_pose(q)
+    skew = (lever @ _SKEW).reshape(-1, 3, 3)
+    d = A - B
+    length = np.sqrt(np.einsum("mk,mk->m", d, d))
+    u = d / length[:, None]
+    Wg = jt @ np.vstack([u.T, np.einsum("mij,mj->im", skew, u)])
+    try:
+        t = np.linalg.solve(Wg, tau)
+    except np.linalg.LinAlgError:
+        return None
+    norm = math.sqrt(float(tau @ tau)) or 1.0
+    r = Wg @ t - tau
+    if not math.sqrt(float(r @ r)) <= LINEAR_TOL * norm:
+        return None
+    if isinstance(model, Straight) and type(model).scaled is Straight.scaled:
+        if not ((t >= lo) & (t <= hi)).all():
+            return None
+        force = t[:, None] * u
+        horizontal = t * np.hypot(u[:, 0], u[:, 1])
+        tension, anchor_tension = t, t
+        lengths, unstretched = length, model.unstretched(length, t)
+        p, iterations = t, 0
+    else:
+        if model.linear:
+            return None
+        floor = model.minimum_parameter(A, B)
+        p = np.maximum(t, lo)
+        p = np.maximum(p, np.maximum(2.5 * floor, 1e-3 * max(float(np.abs(p).max()), 1.0)))
+        if p_start is not None and (np.isfinite(p_start[0]) & (p_start[0] > 2.0 * floor)).all():
+            p = p_start[0].copy()
+        cap = np.array([1e4 * (norm + float(np.abs(t).max()))])
+        for iterations in range(max_iterations + 1):
+            state = model.state(A, B, p)
+            if not state.valid.all():
+                return None
+            force = state.force
+            r = jt @ np.concatenate([force.sum(axis=0), np.einsum("mij,mj->i", skew, force)]) - tau
+            if math.sqrt(float(r @ r)) <= tol * norm:
+                break
+            if iterations == max_iterations:
+                return None
+            df = state.dforce
+            J = jt @ np.vstack([df.T, np.einsum("mij,mj->im", skew, df)])
+            try:
+                step = np.linalg.solve(J, r)
+            except np.linalg.LinAlgError:
+                return None
+            new, stop = _damped(p[None], -step[None], floor[None], cap)
+            if stop[0] or not np.isfinite(new).all():
+                return None
+            p = new[0]
+        tension, anchor_tension = state.tension, state.anchor_tension
+        if not (
+            ((tension >= lo) & (tension <= hi)) & ((anchor_tension >= lo) & (anchor_tension <= hi))
+        ).all():
+            return None
+        horizontal, lengths, unstretched = state.horizontal, state.length, state.unstretched
+    wrench = np.concatenate([force.sum(axis=0), np.einsum("mij,mj->i", skew, force)])
+    return InverseDynamicsResult(
+        tensions=tension[None],
+        anchor_tensions=anchor_tension[None],
+        horizontal=horizontal[None],
+        lengths=lengths[None],
+        unstretched=unstretched[None],
+        feasible=np.ones(1, dtype=bool),
+        reason=[""],
+        residual=np.array([math.sqrt(float(r @ r)) / norm]),
+        iterations=np.array([iterations]),
+        wrench=tau[None],
+        model=model.name,
+        parameters=np.array(p, dtype=float)[None],
+        platform_wrench=wrench[None],
     )
 
 
@@ -626,44 +728,49 @@ def _newton(
         reasons[int(k)] = _degenerate_reason(robot, np.isfinite(p[k]))
     active = ~failed
     cap = 1e4 * (scale + np.nan_to_num(np.abs(t_lin), nan=0.0).max(axis=1, initial=0.0))
+    final = _States(n)
     for _ in range(max_iterations + 1):
         idx = np.flatnonzero(active)
         if idx.size == 0:
             break
-        sub = cables.take(idx)
-        state = model.state(sub.anchor, sub.attach, sub.span_parameters(p[idx]))
-        bad = ~state.valid.all(axis=1)
-        r = sub.generalized(state) - tau[idx]
-        err = np.linalg.norm(r, axis=1)
-        done = ~bad & (err <= tol * scale[idx])
-        converged[idx[done]] = True
+        whole = idx.size == n
+        sub = cables if whole else cables.take(idx)
+        state = model.state(sub.anchor, sub.attach, sub.span_parameters(p if whole else p[idx]))
+        r = sub.generalized(state) - (tau if whole else tau[idx])
+        err = np.sqrt(np.einsum("nk,nk->n", r, r))
+        valid = state.valid.all(axis=1)
+        done = valid & (err <= tol * scale[idx])
+        if done.any():
+            converged[idx[done]] = True
+            final.keep(idx, done, state, whole)
+        bad = ~valid
         stop = bad | (~done & (iterations[idx] >= max_iterations))
         for k in idx[bad]:
             reasons[int(k)] = _stall_reason(
                 robot, p[k], floor[k], t_lin[k], "an invalid cable state"
             )
-        active[idx[done | stop]] = False
         go = ~(done | stop)
-        if not go.any():
-            break
-        idx, r = idx[go], r[go]
-        J = sub.take(np.flatnonzero(go)).matrix(_take_state(state, go))
-        sign, _ = np.linalg.slogdet(J)
-        singular = sign == 0
-        step = np.zeros_like(r)
-        if (~singular).any():
-            step[~singular] = -np.linalg.solve(J[~singular], r[~singular][..., None])[..., 0]
-        singular |= ~np.isfinite(step).all(axis=1)
-        for k in idx[singular]:
-            reasons[int(k)] = _singular_reason(robot)
-        active[idx[singular]] = False
-        idx, step = idx[~singular], step[~singular]
+        if not go.all():
+            active[idx[~go]] = False
+            if not go.any():
+                break
+            sub = sub.take(np.flatnonzero(go))
+            state = _take_state(state, go)
+            idx, r = idx[go], r[go]
+        J = sub.matrix(state)
+        step, singular = _newton_step(J, r)
+        if singular.any():
+            for k in idx[singular]:
+                reasons[int(k)] = _singular_reason(robot)
+            active[idx[singular]] = False
+            idx, step = idx[~singular], step[~singular]
         new, slack = _damped(p[idx], step, floor[idx], cap[idx])
         p[idx] = new
         iterations[idx] += 1
-        for k in idx[slack]:
-            reasons[int(k)] = _stall_reason(robot, p[k], floor[k], t_lin[k], "")
-        active[idx[slack]] = False
+        if slack.any():
+            for k in idx[slack]:
+                reasons[int(k)] = _stall_reason(robot, p[k], floor[k], t_lin[k], "")
+            active[idx[slack]] = False
     for k in np.flatnonzero(~converged):
         if int(k) not in reasons:
             reasons[int(k)] = (
@@ -671,8 +778,53 @@ def _newton(
                 + _stall_reason(robot, p[k], floor[k], t_lin[k], "")
             )
     return _converged_result(
-        robot, model, cables, tau, scale, p, converged, reasons, iterations, lo, hi
+        robot, model, cables, tau, scale, p, converged, reasons, iterations, lo, hi, final.get()
     )
+
+
+def _newton_step(J: FloatArray, r: FloatArray) -> tuple[FloatArray, BoolArray]:
+    """-J^-1 r per sample ``(n, k)`` and which samples are singular (no step)."""
+    n = len(r)
+    singular = np.zeros(n, dtype=bool)
+    if n > 1:
+        # np.linalg.solve fails the whole stack on one exactly singular matrix
+        singular = np.linalg.slogdet(J)[0] == 0
+    step = np.zeros_like(r)
+    regular = ~singular
+    try:
+        if singular.any():
+            step[regular] = -np.linalg.solve(J[regular], r[regular][..., None])[..., 0]
+        else:
+            step = -np.linalg.solve(J, r[..., None])[..., 0]
+    except np.linalg.LinAlgError:  # one sample, exactly singular
+        singular[:] = True
+    singular |= ~np.isfinite(step).all(axis=1)
+    return step, singular
+
+
+class _States:
+    """The cable states of converged samples, gathered as they converge."""
+
+    def __init__(self, n: int) -> None:
+        self.n = n
+        self.whole: CableState | None = None
+        self.parts: list[tuple[NDArray[np.int_], CableState]] = []
+
+    def keep(self, idx: NDArray[np.int_], done: BoolArray, state: CableState, whole: bool) -> None:
+        if whole and done.all():
+            self.whole = state
+        else:
+            self.parts.append((idx[done], _take_state(state, done)))
+
+    def get(self) -> tuple[NDArray[np.int_], CableState] | CableState | None:
+        """Every converged sample's state: one state of the whole batch, or pieces."""
+        if self.whole is not None:
+            return self.whole
+        if not self.parts:
+            return None
+        rows = np.concatenate([i for i, _ in self.parts])
+        fields = [np.concatenate(parts) for parts in zip(*(st for _, st in self.parts))]
+        return rows, CableState(*fields)
 
 
 def _take_state(state: CableState, mask: BoolArray) -> CableState:
@@ -739,10 +891,31 @@ def _converged_result(
     iterations: NDArray[np.int_],
     lo: FloatArray,
     hi: FloatArray,
+    known: tuple[NDArray[np.int_], CableState] | CableState | None = None,
 ) -> InverseDynamicsResult:
-    """Result of a nonlinear solve: NaN where it failed, bounds checked at both ends."""
+    """Result of a nonlinear solve: NaN where it failed, bounds checked at both ends.
+
+    ``known`` holds the states of the converged samples when the solver kept
+    them (the whole batch, or (rows, states)); they are then not recomputed.
+    """
     p = np.where(converged[:, None], p, np.nan)
-    out = _finish(robot, model, cables, tau, scale, p, converged.copy(), reasons, iterations)
+    state = None
+    if isinstance(known, CableState) and converged.all():
+        state = known
+    elif isinstance(known, tuple) and len(known[0]) == converged.sum():
+        rows, part = known
+        nan_state = model.state(
+            cables.anchor[:1], cables.attach[:1], np.full((1, p.shape[1]), np.nan)
+        )
+        full = []
+        for f, x in zip(CableState._fields, part):
+            template = getattr(nan_state, f)
+            arr = np.empty((len(p),) + template.shape[1:], dtype=template.dtype)
+            arr[:] = template[0]
+            arr[rows] = x
+            full.append(arr)
+        state = CableState(*full)
+    out = _finish(robot, model, cables, tau, scale, p, converged.copy(), reasons, iterations, state)
     extra: dict[int, str] = {}
     inside = _bound_check(robot, out.tensions, out.anchor_tensions, lo, hi, out.feasible, extra)
     reason = list(out.reason)

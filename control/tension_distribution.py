@@ -5,34 +5,45 @@
 1. the unbounded minimum-norm solution ``t = D^-1 W^T (W D^-1 W^T)^-1 w``,
    vectorised over the batch; samples whose solution lies within the bounds
    are done (no QP);
-2. a primal-dual active-set iteration (vectorised over the batch), started
-   from the bounds that stage 1 violates; each iterate solves the equality
-   QP on the current free set exactly, so a converged sample satisfies
-   ``W t = w`` to rounding error and the KKT sign conditions exactly;
-3. the rest go to one persistent OSQP problem (set up once, then ``update``
-   of the matrix values and bounds and a warm start per sample); OSQP's
-   active set is then polished exactly by stage 2's equality solve, because
-   OSQP alone meets ``W t = w`` only to its tolerances (1e-3 by default).
+2. a primal-dual active-set iteration (vectorised over the samples still
+   open), started from the bounds that stage 1 violates; each iterate solves
+   the equality QP on the current free set exactly, so a converged sample
+   satisfies ``W t = w`` to rounding error and the KKT sign conditions exactly;
+3. the rest go, one at a time, to a persistent OSQP problem (set up once per
+   null-space dimension, then ``update`` of the matrix values and bounds).
+   Before every solve the solver's state is reset (step size rho, iterates:
+   zero or the caller's ``start``), so its answer depends on that sample
+   alone. OSQP's active set is then polished exactly by stage 2's equality
+   solve, because OSQP alone meets ``W t = w`` only to its tolerances.
+
+Every stage computes each sample from that sample's data only, with per-sample
+LAPACK calls and element-wise or per-row numpy operations on contiguous
+arrays, so a sample's tensions, verdict and reason are bit-identical whether it
+is solved in a batch or alone (as a batch of one).
 
 A sample is *feasible* only when the returned tensions satisfy the bounds
 and ``||W t - w|| <= tol ||w||``; an infeasible sample keeps the unbounded
-minimum-norm tensions (which balance the wrench but break a bound) and a
-reason that names the cable, its value and the violated bound.
+minimum-norm tensions (which balance the wrench but break a bound; NaN where no
+tensions balance it) and a reason that names the cable, its value and the
+violated bound. Bad data in one sample (a non-finite entry, per-sample bounds
+with t_min > t_max) makes that sample infeasible, never the whole batch.
 """
 
 from __future__ import annotations
 
+import contextlib
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import NamedTuple
 
 import numpy as np
 import osqp
 import scipy.sparse as sp
 from numpy.typing import ArrayLike, NDArray
+from osqp.interface import OSQPException
 from scipy.linalg.lapack import dposv
 
-from cablekit.errors import TensionBoundsError
+from cablekit.errors import SolverError, TensionBoundsError
 
 __all__ = ["TensionDistributor", "TensionResult"]
 
@@ -47,17 +58,47 @@ BOUND_TOL = 1e-9
 MAX_CONDITION = 1e12
 #: Iterations of the primal-dual active-set stage.
 ACTIVE_SET_ITERATIONS = 12
+#: OSQP's infinity: bounds beyond +-1e30 [N] mean "no bound" to OSQP.
+OSQP_INFTY = 1e30
+#: OSQP step size, reset before every solve so no sample inherits another's [-].
+OSQP_RHO = 0.1
+#: OSQP settings. No OSQP scaling: it would round-trip the data through every
+#: ``update`` (a persistent problem would then remember earlier samples); the
+#: constraint rows are equilibrated per sample before OSQP sees them instead.
+#: A fixed rho adaptation interval (the default adapts on wall-clock time, which
+#: is not reproducible). No OSQP polishing (the exact polish replaces it).
+_OSQP_SETTINGS: dict[str, float | int | bool] = {
+    "verbose": False,
+    "eps_abs": 1e-9,
+    "eps_rel": 1e-9,
+    "max_iter": 20000,
+    "polishing": False,
+    "scaling": 0,
+    "adaptive_rho_interval": 25,
+    "rho": OSQP_RHO,
+}
+
+#: OSQP's error codes (``OSQPException.args[0]``), from osqp's ``osqp_error_type``.
+_OSQP_ERRORS = {
+    1: "data validation",
+    2: "settings validation",
+    3: "linear system solver initialisation",
+    4: "non-convex problem",
+    5: "memory allocation",
+    6: "workspace not initialised",
+}
 
 
 class TensionResult(NamedTuple):
     """Tensions of a batch of tension-distribution problems.
 
     Attributes:
-        tensions: ``(n, m)`` cable tensions [N].
+        tensions: ``(n, m)`` cable tensions [N]; for an infeasible sample the
+            unbounded minimum-norm tensions, NaN where none balance the wrench.
         feasible: ``(n,)`` True where the tensions are within the bounds and
             balance the wrench to the tolerance.
         residual: ``(n,)`` relative equilibrium residual ||W t - w|| / ||w|| [-]
-            (absolute [N] where w = 0).
+            (absolute [N] where w = 0); NaN where no tensions balance the wrench.
         reason: Per sample, ``""`` when feasible, else why (cable, value, bound).
     """
 
@@ -68,32 +109,80 @@ class TensionResult(NamedTuple):
 
 
 def _as_bounds(value: ArrayLike, m: int, what: str) -> FloatArray:
-    arr = np.broadcast_to(np.asarray(value, dtype=float), (m,)).copy()
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim == 0:
+        arr = np.full(m, arr)
+    elif arr.shape == (m,):
+        arr = arr.copy()
+    else:
+        try:
+            arr = np.broadcast_to(arr, (m,)).copy()
+        except ValueError:
+            raise TensionBoundsError(
+                f"{what} has shape {arr.shape}; valid: a scalar or ({m},)"
+            ) from None
     if np.isnan(arr).any():
         raise TensionBoundsError(f"{what} contains NaN: {arr.tolist()}; bounds must be numbers")
     return arr
 
 
 def _tolerant(lo: FloatArray, hi: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Bounds widened by the bound tolerance (relative to max(1, |bound|))."""
-    tol_lo = BOUND_TOL * np.maximum(1.0, np.abs(np.nan_to_num(lo, neginf=0.0)))
-    tol_hi = BOUND_TOL * np.maximum(1.0, np.abs(np.nan_to_num(hi, posinf=0.0)))
-    return lo - tol_lo, hi + tol_hi
+    """Bounds widened by the bound tolerance (relative to max(1, |bound|)); inf stays inf."""
+    return (
+        lo - BOUND_TOL * np.maximum(1.0, np.abs(lo)),
+        hi + BOUND_TOL * np.maximum(1.0, np.abs(hi)),
+    )
+
+
+def _per_matrix(
+    fn: Callable[..., FloatArray],
+    stack: FloatArray,
+    rhs: FloatArray | None,
+    shape: tuple[int, ...],
+) -> FloatArray:
+    """``fn(stack[, rhs])`` over a stack of matrices; one LAPACK rejects gets NaN.
+
+    numpy's stacked linear algebra calls LAPACK once per matrix, so the
+    one-at-a-time retry gives the same bits as the stacked call.
+    """
+    args = (stack,) if rhs is None else (stack, rhs[..., None])
+    try:
+        return fn(*args)
+    except np.linalg.LinAlgError:
+        out = np.full((len(stack), *shape), np.nan)
+        for i in range(len(stack)):
+            with contextlib.suppress(np.linalg.LinAlgError):
+                out[i] = fn(*(a[i : i + 1] for a in args))[0]
+        return out
+
+
+class _Batch(NamedTuple):
+    """Stage results of :meth:`TensionDistributor._solve_batch` (all ``(n, ...)``)."""
+
+    tensions: FloatArray
+    done: BoolArray
+    unbounded: FloatArray
+    solvable: BoolArray
+    status: dict[int, str]
 
 
 class TensionDistributor:
     """Minimum (weighted) 2-norm cable tensions within bounds for given wrenches.
 
+    Construction only validates and stores the bounds (a few microseconds);
+    OSQP is set up on the first sample that needs it.
+
     Args:
         num_cables: Number of cables m.
-        t_min: Lower tension bounds, scalar or ``(m,)`` [N].
+        t_min: Lower tension bounds, scalar or ``(m,)`` [N] (``-inf`` allowed).
         t_max: Upper tension bounds, scalar or ``(m,)`` [N] (``inf`` allowed).
         weights: Positive weights d of the objective sum d_i t_i^2, scalar or
             ``(m,)`` [1/N^2]; default all ones.
         cable_names: Names used in the infeasibility reasons (default c1..cm).
 
     Raises:
-        TensionBoundsError: A bound with t_min > t_max, NaN bounds, or a weight <= 0.
+        TensionBoundsError: A bound with t_min > t_max, NaN bounds, bounds or
+            weights of the wrong shape, or a weight <= 0.
     """
 
     def __init__(
@@ -125,21 +214,22 @@ class TensionDistributor:
                 f"cable {self.cable_names[i]!r}: t_min = {self.t_min[i]} N > t_max = "
                 f"{self.t_max[i]} N; valid: t_min <= t_max"
             )
-        d = _as_bounds(1.0 if weights is None else weights, m, "weights")
-        if (d <= 0).any() or not np.isfinite(d).all():
-            i = int(np.argmax((d <= 0) | ~np.isfinite(d)))
-            raise TensionBoundsError(
-                f"cable {self.cable_names[i]!r}: weight {d[i]} is not valid; weights must be "
-                "finite and > 0"
-            )
+        if weights is None:
+            d = np.ones(m)
+            self._unit_weights = True
+        else:
+            d = _as_bounds(weights, m, "weights")
+            if (d <= 0).any() or not np.isfinite(d).all():
+                i = int(np.argmax((d <= 0) | ~np.isfinite(d)))
+                raise TensionBoundsError(
+                    f"cable {self.cable_names[i]!r}: weight {d[i]} is not valid; weights "
+                    "must be finite and > 0"
+                )
+            self._unit_weights = bool((d == 1.0).all())
         self.weights = d
         self._d_inv = 1.0 / d
-        self._unit_weights = bool((d == 1.0).all())
         self._lo_tol, self._hi_tol = _tolerant(self.t_min, self.t_max)
-        self._solver: osqp.OSQP | None = None
-        self._shape: tuple[int, int] | None = None
-        self._last_x: FloatArray | None = None
-        self._last_y: FloatArray | None = None
+        self._solvers: dict[int, osqp.OSQP] = {}
         #: Status string of the last OSQP solve ("" before any).
         self.last_status = ""
         #: Number of samples solved by each stage in the last call (for benchmarks).
@@ -152,22 +242,39 @@ class TensionDistributor:
         W: ArrayLike,
         w: ArrayLike,
         bounds: tuple[ArrayLike, ArrayLike] | None = None,
+        start: ArrayLike | None = None,
     ) -> TensionResult:
         """Solve min sum d_i t_i^2 s.t. W t = w, t_min <= t <= t_max.
+
+        Each sample's result depends on that sample's ``W``, ``w``, bounds and
+        ``start`` only: it is bit-identical to solving the sample alone as a
+        batch of one, ``solve(W[k:k+1], w[k:k+1])``. Unbatched 2-D input with
+        the constructor's bounds takes a faster single-pose path (a Cholesky
+        instead of an LU solve) that agrees with the batched path to rounding
+        error (~1e-12 relative), not bit for bit.
 
         Args:
             W: Wrench matrix ``(k, m)`` or ``(n, k, m)`` [-, m].
             w: Required wrench ``(k,)`` or ``(n, k)`` [N, N m].
             bounds: Optional per-sample ``(t_min, t_max)``, each broadcastable
                 to ``(n, m)`` [N], replacing the constructor's bounds for this
-                call (sequential QPs change them at every iteration).
+                call (sequential QPs change them at every iteration). A sample
+                whose bounds are NaN or have t_min > t_max is infeasible.
+            start: Optional previous tensions ``(m,)`` or ``(n, m)`` [N] (e.g.
+                the last solution of a sequence), used as the warm start of the
+                OSQP stage of the same sample only; rows with a non-finite
+                entry are ignored.
 
         Returns:
             A :class:`TensionResult` with a leading sample axis ``n`` (1 for
             unbatched input).
 
         Raises:
-            TensionBoundsError: Shapes that do not fit, or non-finite entries.
+            TensionBoundsError: ``W``, ``w``, ``bounds`` or ``start`` of shapes
+                that do not fit (non-finite entries only make their sample
+                infeasible).
+            SolverError: OSQP failed in a way that no single sample explains
+                (a per-sample OSQP error makes that sample infeasible instead).
         """
         if (
             bounds is None
@@ -177,65 +284,66 @@ class TensionDistributor:
             and W.shape[0] < W.shape[1] == self.num_cables
             and w.shape == W.shape[:1]
             and W.dtype == w.dtype == np.float64
-            and np.isfinite(W).all()
-            and np.isfinite(w).all()
         ):
-            # one pose, as a control loop calls it: skip the batch machinery
+            self._starts(start, 1)  # the same shape check as the general path
             fast = self._solve_single(W, w)
             if fast is not None:
                 return fast
         Ws, ws = self._check(W, w)
         n, k, m = Ws.shape
         lo, hi = self._sample_bounds(bounds, n)
-        scale = np.linalg.norm(ws, axis=1)
-        scale = np.where(scale > 0, scale, 1.0)
+        starts = self._starts(start, n)
         self.stats = {"direct": 0, "active_set": 0, "osqp": 0}
 
-        free = np.ones((n, m), dtype=bool)
-        zero = np.zeros((n, m), dtype=bool)
-        t, _, ok = self._equality_solve(Ws, ws, free, zero, zero, lo, hi)
-        inside = ok & self._within(t, lo, hi)
-        self.stats["direct"] = int(inside.sum())
-        t_unbounded = t.copy()
-        done = inside.copy()
+        invalid = self._invalid(Ws, ws, lo, hi, per_sample_bounds=bounds is not None)
+        reasons = [""] * n
+        for i, why in invalid.items():
+            reasons[i] = why
+        good = np.arange(n)
+        if invalid:
+            good = np.setdiff1d(good, np.fromiter(invalid, int, len(invalid)))
+            Ws, ws, lo, hi = Ws[good], ws[good], lo[good], hi[good]
+            starts = starts[good] if starts is not None else None
 
-        todo = np.flatnonzero(~done & ok & (m > k))
-        if todo.size:
-            t0 = t[todo]
-            t_as, conv = self._active_set(
-                Ws[todo], ws[todo], t0 < lo[todo], t0 > hi[todo], lo[todo], hi[todo]
+        stage = self._solve_batch(Ws, ws, lo, hi, starts)
+        t = stage.tensions
+        scale = np.linalg.norm(ws, axis=1)
+        scale = np.where(scale > 0, scale, 1.0)
+        residual = np.linalg.norm(np.einsum("nkm,nm->nk", Ws, t) - ws, axis=1) / scale
+        lo_tol, hi_tol = _tolerant(lo, hi)
+        within = ((t >= lo_tol) & (t <= hi_tol)).all(axis=1)
+        feasible = stage.done & within & (residual <= RESIDUAL_TOL)
+        bad = np.flatnonzero(~feasible)
+        if bad.size:
+            t[bad] = stage.unbounded[bad]
+            residual[bad] = (
+                np.linalg.norm(np.einsum("nkm,nm->nk", Ws[bad], t[bad]) - ws[bad], axis=1)
+                / scale[bad]
             )
-            t[todo[conv]] = t_as[conv]
-            done[todo[conv]] = True
-            self.stats["active_set"] = int(conv.sum())
+            for j in bad.tolist():
+                reasons[int(good[j])] = self._reason(
+                    t[j],
+                    bool(stage.solvable[j]),
+                    m > k,
+                    lo[j],
+                    hi[j],
+                    float(residual[j]),
+                    stage.status.get(j, ""),
+                    Ws[j],
+                )
+        if not invalid:
+            return TensionResult(t, feasible, residual, reasons)
+        t_all = np.full((n, m), np.nan)
+        feasible_all = np.zeros(n, dtype=bool)
+        residual_all = np.full(n, np.nan)
+        t_all[good], feasible_all[good], residual_all[good] = t, feasible, residual
+        return TensionResult(t_all, feasible_all, residual_all, reasons)
 
-        statuses: dict[int, str] = {}
-        for i in np.flatnonzero(~done & (m > k)):
-            ti = self._osqp(Ws[i], ws[i], lo[i], hi[i])
-            statuses[int(i)] = self.last_status
-            if ti is not None:
-                t[i] = ti
-                done[i] = True
-                self.stats["osqp"] += 1
-
-        residual = np.linalg.norm(np.einsum("nkm,nm->nk", Ws, t) - ws, axis=1) / scale
-        feasible = done & self._within(t, lo, hi) & (residual <= RESIDUAL_TOL)
-        reasons = []
-        for i in range(n):
-            if feasible[i]:
-                reasons.append("")
-                continue
-            t[i] = t_unbounded[i]
-            status = statuses.get(i, "")
-            reasons.append(self._reason(t_unbounded[i], bool(ok[i]), m > k, lo[i], hi[i], status))
-        residual = np.linalg.norm(np.einsum("nkm,nm->nk", Ws, t) - ws, axis=1) / scale
-        return TensionResult(t, feasible, residual, reasons)
-
-    # -- stages ------------------------------------------------------------
+    # -- input -------------------------------------------------------------
 
     def _check(self, W: ArrayLike, w: ArrayLike) -> tuple[FloatArray, FloatArray]:
-        Wa = np.asarray(W, dtype=float)
-        wa = np.asarray(w, dtype=float)
+        Wa = np.ascontiguousarray(W, dtype=float)
+        wa = np.ascontiguousarray(w, dtype=float)
         m = self.num_cables
         if Wa.ndim == 2:
             Wa = Wa[None]
@@ -246,64 +354,7 @@ class TensionDistributor:
                 f"W must be (k, {m}) or (n, k, {m}) and w (k,) or (n, k) to match; got W "
                 f"{np.shape(W)} and w {np.shape(w)}"
             )
-        for name, arr in (("W", Wa), ("w", wa)):
-            if not np.isfinite(arr).all():
-                idx = tuple(int(i) for i in np.argwhere(~np.isfinite(arr))[0])
-                raise TensionBoundsError(
-                    f"{name} has a non-finite entry {arr[idx]} at index {idx}; entries must be "
-                    "finite"
-                )
         return Wa, wa
-
-    def _solve_single(self, W: FloatArray, w: FloatArray) -> TensionResult | None:
-        """One sample with the constructor's bounds: stages 1-2 on plain 2-D arrays.
-
-        The same mathematics as the batched stages with less overhead per call
-        (a control loop solves one pose at a time); None hands the sample to
-        the general path (singular system, no convergence, or OSQP needed).
-        """
-        lo, hi, lo_tol, hi_tol = self.t_min, self.t_max, self._lo_tol, self._hi_tol
-        Wd = W if self._unit_weights else W * self._d_inv
-        # LAPACK's Cholesky solve directly: ~1 us against ~4 us for np.linalg.solve
-        _, lam, info = dposv(Wd @ W.T, w)
-        if info != 0:
-            return None
-        t = lam @ Wd
-        stage = "direct"
-        below, above = t < lo_tol, t > hi_tol
-        if (below | above).any():
-            stage = "active_set"
-            at_lo, at_hi = below, above
-            for _ in range(ACTIVE_SET_ITERATIONS):
-                fixed = np.where(at_lo, lo, 0.0) + np.where(at_hi, hi, 0.0)
-                Wd = W * np.where(at_lo | at_hi, 0.0, self._d_inv)
-                _, lam, info = dposv(Wd @ W.T, w - W @ fixed)
-                if info != 0:
-                    return None
-                t = fixed + lam @ Wd
-                free = ~(at_lo | at_hi)
-                viol_lo = free & (t < lo_tol)
-                viol_hi = free & (t > hi_tol)
-                wl = lam @ W
-                tol = -1e-12 * np.maximum(1.0, np.abs(wl))
-                bad_lo = at_lo & (self.weights * lo - wl < tol)
-                bad_hi = at_hi & (wl - self.weights * hi < tol)
-                if not (viol_lo | viol_hi | bad_lo | bad_hi).any():
-                    break
-                at_lo = (at_lo & ~bad_lo) | viol_lo
-                at_hi = (at_hi & ~bad_hi) | viol_hi
-            else:
-                return None
-            if (t < lo_tol).any() or (t > hi_tol).any():
-                return None
-        r = W @ t - w
-        ww = float(w @ w)
-        residual = math.sqrt(float(r @ r) / ww) if ww > 0 else math.sqrt(float(r @ r))
-        if residual > RESIDUAL_TOL:
-            return None
-        self.stats = {"direct": 0, "active_set": 0, "osqp": 0}
-        self.stats[stage] = 1
-        return TensionResult(t[None], np.ones(1, dtype=bool), np.array([residual]), [""])
 
     def _sample_bounds(
         self, bounds: tuple[ArrayLike, ArrayLike] | None, n: int
@@ -319,25 +370,145 @@ class TensionDistributor:
                 f"bounds must broadcast to ({n}, {m}); got shapes {np.shape(bounds[0])} and "
                 f"{np.shape(bounds[1])}"
             ) from None
-        bad = ~(lo <= hi)
-        if bad.any():
-            s, i = (int(x) for x in np.argwhere(bad)[0])
-            raise TensionBoundsError(
-                f"cable {self.cable_names[i]!r} (sample {s}): t_min = {lo[s, i]} N > t_max = "
-                f"{hi[s, i]} N; valid: t_min <= t_max"
-            )
         return lo, hi
 
-    @staticmethod
-    def _within(t: FloatArray, lo: FloatArray, hi: FloatArray) -> BoolArray:
+    def _starts(self, start: ArrayLike | None, n: int) -> FloatArray | None:
+        if start is None:
+            return None
+        m = self.num_cables
+        arr = np.asarray(start, dtype=float)
+        if arr.shape not in ((m,), (n, m)):
+            raise TensionBoundsError(
+                f"start must be ({m},) or ({n}, {m}) previous tensions [N]; got shape {arr.shape}"
+            )
+        return np.ascontiguousarray(np.broadcast_to(arr, (n, m)))
+
+    def _invalid(
+        self,
+        Ws: FloatArray,
+        ws: FloatArray,
+        lo: FloatArray,
+        hi: FloatArray,
+        *,
+        per_sample_bounds: bool,
+    ) -> dict[int, str]:
+        """Reasons of the samples with a non-finite entry or impossible bounds."""
+        bad_W = ~np.asarray(np.isfinite(Ws).all(axis=(1, 2)))
+        bad_w = ~np.asarray(np.isfinite(ws).all(axis=1))
+        bad_b = np.zeros(len(ws), dtype=bool)
+        if per_sample_bounds:
+            bad_b = ~np.asarray((lo <= hi).all(axis=1))
+        out: dict[int, str] = {}
+        for s in np.flatnonzero(bad_W | bad_w | bad_b).tolist():
+            if bad_W[s] or bad_w[s]:
+                name, arr = ("W", Ws[s]) if bad_W[s] else ("w", ws[s])
+                idx = tuple(int(i) for i in np.argwhere(~np.isfinite(arr))[0])
+                out[s] = (
+                    f"{name} has a non-finite entry {arr[idx]} at index {idx} of this sample; "
+                    "entries must be finite"
+                )
+            else:
+                i = int(np.argmax(~(lo[s] <= hi[s])))
+                out[s] = (
+                    f"cable {self.cable_names[i]!r}: per-sample bounds t_min = {lo[s, i]} N, "
+                    f"t_max = {hi[s, i]} N; valid: numbers with t_min <= t_max"
+                )
+        return out
+
+    # -- stages ------------------------------------------------------------
+
+    def _solve_single(self, W: FloatArray, w: FloatArray) -> TensionResult | None:
+        """One sample with the constructor's bounds: stages 1-2 on plain 2-D arrays.
+
+        The same active-set sequence as the batched stages with less overhead
+        per call (a control loop solves one pose at a time), but a Cholesky
+        solve (LAPACK ``dposv``, ~1 us) instead of the batched LU: the tensions
+        agree with the batched path to rounding error, not bit for bit. None
+        hands the sample to the general path (non-finite data, a singular
+        system, no convergence, or OSQP needed).
+        """
+        lo, hi = self.t_min, self.t_max
+        Wd = W if self._unit_weights else W * self._d_inv
+        _, lam, info = dposv(Wd @ W.T, w)
+        if info != 0:
+            return None
+        t = lam @ Wd
+        stage = "direct"
+        at_lo, at_hi = t < lo, t > hi
+        if at_lo.any() or at_hi.any():
+            stage = "active_set"
+            for _ in range(ACTIVE_SET_ITERATIONS):
+                fixed = np.where(at_lo, lo, 0.0) + np.where(at_hi, hi, 0.0)
+                free = ~(at_lo | at_hi)
+                Wd = W * np.where(free, self._d_inv, 0.0)
+                _, lam, info = dposv(Wd @ W.T, w - W @ fixed)
+                if info != 0:
+                    return None
+                t = fixed + lam @ Wd
+                wl = lam @ W
+                tol = -1e-12 * np.maximum(1.0, np.abs(wl))
+                viol_lo = free & (t < lo)
+                viol_hi = free & (t > hi)
+                bad_lo = at_lo & (self.weights * lo - wl < tol)
+                bad_hi = at_hi & (wl - self.weights * hi < tol)
+                if not (viol_lo.any() or viol_hi.any() or bad_lo.any() or bad_hi.any()):
+                    break
+                at_lo = (at_lo & ~bad_lo) | viol_lo
+                at_hi = (at_hi & ~bad_hi) | viol_hi
+            else:
+                return None
+            if (t < self._lo_tol).any() or (t > self._hi_tol).any():
+                return None
+        r = W @ t - w
+        ww = float(w @ w)
+        residual = math.sqrt(float(r @ r) / ww) if ww > 0 else math.sqrt(float(r @ r))
+        if not residual <= RESIDUAL_TOL:
+            return None
+        self.stats = {"direct": 0, "active_set": 0, "osqp": 0}
+        self.stats[stage] = 1
+        return TensionResult(t[None], np.ones(1, dtype=bool), np.array([residual]), [""])
+
+    def _solve_batch(
+        self,
+        Ws: FloatArray,
+        ws: FloatArray,
+        lo: FloatArray,
+        hi: FloatArray,
+        starts: FloatArray | None,
+    ) -> _Batch:
+        """Stages 1-3 on finite samples with consistent bounds."""
+        n, k, m = Ws.shape
+        none = np.zeros((n, m), dtype=bool)
+        t, _, solvable = self._equality_solve(Ws, ws, none, none, lo, hi)
+        unbounded = t.copy()
         lo_tol, hi_tol = _tolerant(lo, hi)
-        return np.asarray(((t >= lo_tol) & (t <= hi_tol)).all(axis=-1))
+        done = solvable & ((t >= lo_tol) & (t <= hi_tol)).all(axis=1)
+        self.stats["direct"] = int(done.sum())
+
+        todo = np.flatnonzero(~done & solvable & (m > k))
+        if todo.size:
+            t0 = t[todo]
+            t_as, conv = self._active_set(
+                Ws[todo], ws[todo], t0 < lo[todo], t0 > hi[todo], lo[todo], hi[todo]
+            )
+            t[todo[conv]] = t_as[conv]
+            done[todo[conv]] = True
+            self.stats["active_set"] = int(conv.sum())
+
+        status: dict[int, str] = {}
+        for i in np.flatnonzero(~done & (m > k)):
+            start = None if starts is None else starts[i]
+            ti, status[int(i)] = self._osqp(Ws[i], ws[i], lo[i], hi[i], start)
+            if ti is not None:
+                t[i] = ti
+                done[i] = True
+                self.stats["osqp"] += 1
+        return _Batch(t, done, unbounded, solvable, status)
 
     def _equality_solve(
         self,
         Ws: FloatArray,
         ws: FloatArray,
-        free: BoolArray,
         at_lo: BoolArray,
         at_hi: BoolArray,
         lo: FloatArray,
@@ -346,36 +517,51 @@ class TensionDistributor:
         """Exact minimiser with the fixed cables at their bounds.
 
         Returns:
-            The tensions ``(n, m)``, the scaled multipliers ``(n, k)`` (with
-            D t_free = W_free^T lam) and whether each system was solvable.
+            The tensions ``(n, m)`` [N] (NaN where no solution balances the
+            wrench), the scaled multipliers ``(n, k)`` (with D t_free =
+            W_free^T lam) and whether each system was solvable.
         """
+        n, k, _ = Ws.shape
         fixed = np.where(at_lo, lo, 0.0) + np.where(at_hi, hi, 0.0)
         rhs = ws - np.einsum("nkm,nm->nk", Ws, fixed)
-        scale = free / self.weights  # (n, m): D_F^-1 on the free set, 0 elsewhere
-        Wd = Ws * scale[:, None, :]
+        fixed_any = at_lo | at_hi
+        if self._unit_weights and not fixed_any.any():
+            Wd = Ws  # = Ws * 1.0 exactly, without an (n, k, m) copy
+        else:
+            Wd = Ws * (~fixed_any * self._d_inv)[:, None, :]  # W D_F^-1, zero on fixed cables
         M = np.einsum("nkm,njm->nkj", Wd, Ws)
-        eig = np.linalg.eigvalsh(M)
+        finite = np.isfinite(M).all(axis=(1, 2)) & np.isfinite(rhs).all(axis=1)
+        eig = np.full((n, k), np.nan)
+        if finite.all():
+            eig = _per_matrix(np.linalg.eigvalsh, M, None, (k,))
+        elif finite.any():
+            eig[finite] = _per_matrix(np.linalg.eigvalsh, M[finite], None, (k,))
         ok = eig[:, 0] > eig[:, -1] / MAX_CONDITION
-        t = np.full_like(fixed, np.nan)
-        lam = np.zeros_like(ws)
-        if ok.any():
-            lam[ok] = np.linalg.solve(M[ok], rhs[ok][..., None])[..., 0]
-            t[ok] = fixed[ok] + np.einsum("nkm,nk->nm", Wd[ok], lam[ok])
-        singular = ~ok
-        if singular.any():
+        singular = np.flatnonzero(~ok & finite)
+        M_singular, rhs_singular = M[singular], rhs[singular]
+        if not ok.all():
+            # identity placeholders keep the stack whole: no copies of the solvable rows
+            M[~ok] = np.eye(k)
+            rhs[~ok] = 0.0
+        lam = _per_matrix(np.linalg.solve, M, rhs, (k, 1))[..., 0]
+        t = fixed + np.einsum("nkm,nk->nm", Wd, lam)
+        if singular.size:
             # Fewer free cables than wrench components (or a singular pose): the
             # system may still be consistent; take the minimum-norm solution and
             # keep it only where it balances the wrench.
-            pinv = np.linalg.pinv(M[singular], rcond=1.0 / MAX_CONDITION)
-            lam[singular] = np.einsum("nkj,nj->nk", pinv, rhs[singular])
+            pinv = _per_matrix(
+                lambda a: np.linalg.pinv(a, rcond=1.0 / MAX_CONDITION), M_singular, None, (k, k)
+            )
+            lam[singular] = np.einsum("nkj,nj->nk", pinv, rhs_singular)
             t[singular] = fixed[singular] + np.einsum("nkm,nk->nm", Wd[singular], lam[singular])
             err = np.linalg.norm(
                 np.einsum("nkm,nm->nk", Ws[singular], t[singular]) - ws[singular], axis=1
             )
             size = np.maximum(np.linalg.norm(ws[singular], axis=1), 1.0)
-            consistent = err <= RESIDUAL_TOL * size
-            ok[singular] = consistent
-            t[np.flatnonzero(singular)[~consistent]] = np.nan
+            ok[singular] = err <= RESIDUAL_TOL * size
+        ok &= np.isfinite(t).all(axis=1)
+        t[~ok] = np.nan
+        lam[~ok] = 0.0
         return t, lam, ok
 
     def _active_set(
@@ -387,36 +573,54 @@ class TensionDistributor:
         lo: FloatArray,
         hi: FloatArray,
     ) -> tuple[FloatArray, BoolArray]:
-        """Primal-dual active-set iteration from the given fixed bounds."""
+        """Primal-dual active-set iteration from the given fixed bounds.
+
+        Only the samples still open are iterated; a sample leaves when it
+        converges or its free-set system is singular.
+
+        Returns:
+            The tensions ``(n, m)`` [N] (NaN where not converged) and whether
+            each sample converged to tensions within the bounds.
+        """
         d = self.weights
-        t = np.full(at_lo.shape, np.nan)
-        conv = np.zeros(len(ws), dtype=bool)
+        n, m = at_lo.shape
+        at_lo, at_hi = at_lo.copy(), at_hi.copy()
+        t = np.full((n, m), np.nan)
+        conv = np.zeros(n, dtype=bool)
+        live = np.arange(n)
         for _ in range(ACTIVE_SET_ITERATIONS):
-            free = ~(at_lo | at_hi)
-            t, lam, ok = self._equality_solve(Ws, ws, free, at_lo, at_hi, lo, hi)
+            a_lo, a_hi, l_lo, l_hi = at_lo[live], at_hi[live], lo[live], hi[live]
+            W_l = Ws[live]
+            tl, lam, ok = self._equality_solve(W_l, ws[live], a_lo, a_hi, l_lo, l_hi)
+            free = ~(a_lo | a_hi)
             # bound multipliers (halved) from the stationarity D t - W^T lam = mu_lo - mu_hi
-            wl = np.einsum("nkm,nk->nm", Ws, lam)
-            mu_lo = d * lo - wl  # >= 0 at an optimal lower bound
-            mu_hi = wl - d * hi  # >= 0 at an optimal upper bound
+            wl = np.einsum("nkm,nk->nm", W_l, lam)
             tol = 1e-12 * np.maximum(1.0, np.abs(wl))
-            viol_lo = free & (t < lo)
-            viol_hi = free & (t > hi)
-            bad_lo = at_lo & (mu_lo < -tol)
-            bad_hi = at_hi & (mu_hi < -tol)
-            conv = ok & ~(viol_lo | viol_hi | bad_lo | bad_hi).any(axis=1)
-            if conv.all():
+            viol_lo = free & (tl < l_lo)
+            viol_hi = free & (tl > l_hi)
+            bad_lo = a_lo & (d * l_lo - wl < -tol)
+            bad_hi = a_hi & (wl - d * l_hi < -tol)
+            c = ok & ~(viol_lo | viol_hi | bad_lo | bad_hi).any(axis=1)
+            t[live[c]] = tl[c]
+            conv[live[c]] = True
+            step = ok & ~c
+            at_lo[live[step]] = ((a_lo & ~bad_lo) | viol_lo)[step]
+            at_hi[live[step]] = ((a_hi & ~bad_hi) | viol_hi)[step]
+            live = live[step]
+            if live.size == 0:
                 break
-            new_lo = (at_lo & ~bad_lo) | viol_lo
-            new_hi = (at_hi & ~bad_hi) | viol_hi
-            keep = conv | ~ok
-            at_lo = np.where(keep[:, None], at_lo, new_lo)
-            at_hi = np.where(keep[:, None], at_hi, new_hi)
-        return t, conv & self._within(t, lo, hi)
+        lo_tol, hi_tol = _tolerant(lo, hi)
+        return t, conv & ((t >= lo_tol) & (t <= hi_tol)).all(axis=1)
 
     def _osqp(
-        self, W: FloatArray, w: FloatArray, lo: FloatArray, hi: FloatArray
-    ) -> FloatArray | None:
-        """One OSQP solve (persistent problem), polished exactly; None if it fails.
+        self,
+        W: FloatArray,
+        w: FloatArray,
+        lo: FloatArray,
+        hi: FloatArray,
+        start: FloatArray | None,
+    ) -> tuple[FloatArray | None, str]:
+        """One OSQP solve, polished exactly; the tensions (None if it fails) and a status.
 
         The QP is posed in the null space of W, the usual form for cable
         robots: with s = D^(1/2) t, the minimum-norm particular solution s0 and
@@ -425,48 +629,69 @@ class TensionDistributor:
         min ||z||^2 s.t. lo <= D^(-1/2)(s0 + N z) <= hi: identity Hessian,
         orthonormal constraint columns, no equality rows (the direct form with
         W t = w as rows is badly conditioned for small wrenches and stalls).
+        Shifted bounds are clipped to +-OSQP_INFTY, which keeps them ordered.
         """
         k, m = W.shape
         root = np.sqrt(self._d_inv)
-        u, sv, vt = np.linalg.svd(W * root)
+        try:
+            u, sv, vt = np.linalg.svd(W * root)
+        except np.linalg.LinAlgError as exc:
+            return None, f"SVD of the wrench matrix failed ({exc})"
         rank = int((sv > sv[0] / MAX_CONDITION).sum()) if sv.size and sv[0] > 0 else 0
         t0 = root * (vt[:rank].T @ ((u[:, :rank].T @ w) / sv[:rank]))
         scale = max(float(np.linalg.norm(w)), 1.0)
-        if rank == m or np.linalg.norm(W @ t0 - w) > RESIDUAL_TOL * scale:
-            self.last_status = "no null space" if rank == m else "inconsistent wrench"
-            return None
+        if rank == m:
+            return None, "no null space"
+        if not np.linalg.norm(W @ t0 - w) <= RESIDUAL_TOL * scale:
+            return None, "inconsistent wrench"
         A = vt[rank:].T * root[:, None]  # (m, m - rank)
-        lower, upper = lo - t0, hi - t0
+        size = np.abs(A).max(axis=1)
+        rows = np.where(size > 1e-12 * size.max(), 1.0 / size, 1.0)
+        lower = np.clip(rows * (lo - t0), -OSQP_INFTY, OSQP_INFTY)
+        upper = np.clip(rows * (hi - t0), -OSQP_INFTY, OSQP_INFTY)
+        A_rows = A * rows[:, None]
         dim = m - rank
-        if self._solver is None or self._shape != (m, dim):
-            self._solver = osqp.OSQP()
-            self._solver.setup(
-                sp.csc_matrix(2.0 * np.eye(dim)),
-                np.zeros(dim),
-                self._dense_csc(A),
-                lower,
-                upper,
-                verbose=False,
-                eps_abs=1e-9,
-                eps_rel=1e-9,
-                max_iter=20000,
-                polishing=True,
-            )
-            self._shape = (m, dim)
-            self._last_x = self._last_y = None
-        else:
-            # column-major values of the dense pattern set up by _dense_csc
-            self._solver.update(Ax=A.T.ravel(), l=lower, u=upper)
-        if self._last_x is not None:
-            self._solver.warm_start(x=self._last_x, y=self._last_y)
-        res = self._solver.solve(raise_error=False)
-        self.last_status = str(res.info.status)
-        if res.x is None or not np.isfinite(res.x).all():
-            self._last_x = self._last_y = None
-            return None
-        z, y = np.array(res.x), np.array(res.y)
-        self._last_x, self._last_y = z, y
-        x = t0 + A @ z
+        x0 = np.zeros(dim)
+        if start is not None and np.isfinite(start).all():
+            x0 = A.T @ (self.weights * (start - t0))
+        try:
+            solver = self._solvers.get(dim)
+            if solver is None:
+                solver = osqp.OSQP()
+                solver.setup(
+                    sp.csc_matrix(2.0 * np.eye(dim)),
+                    np.zeros(dim),
+                    self._dense_csc(A_rows),
+                    lower,
+                    upper,
+                    **_OSQP_SETTINGS,
+                )
+                self._solvers[dim] = solver
+            else:
+                # column-major values of the dense pattern set up by _dense_csc
+                solver.update(Ax=A_rows.T.ravel(), l=lower, u=upper)
+                solver.update_settings(rho=OSQP_RHO)
+            solver.warm_start(x=x0, y=np.zeros(m))
+            res = solver.solve(raise_error=False)
+        except (OSQPException, ValueError) as exc:
+            self._solvers.pop(dim, None)
+            code = exc.args[0] if exc.args else None
+            what = _OSQP_ERRORS.get(code, repr(exc)) if isinstance(code, int) else repr(exc)
+            self.last_status = f"OSQP error {code}: {what}"
+            return None, self.last_status
+        except Exception as exc:
+            self._solvers.pop(dim, None)
+            raise SolverError(
+                f"OSQP failed on a {m}-cable tension QP with a {dim}-dimensional null space: "
+                f"{type(exc).__name__}: {exc}",
+                solver="osqp",
+                status=str(exc),
+            ) from exc
+        status = str(res.info.status)
+        self.last_status = status
+        if status == "primal infeasible" or res.x is None or not np.isfinite(res.x).all():
+            return None, status
+        x = t0 + A @ np.asarray(res.x)
         # Polish OSQP's active set exactly: the bounds OSQP (almost) meets are
         # fixed and the equality problem on the free cables is solved exactly.
         gap = 1e-6 * np.maximum(1.0, np.abs(x))
@@ -478,18 +703,18 @@ class TensionDistributor:
             # past a bound belongs at that bound (primal-only refinement).
             free = ~(at_lo | at_hi)
             t_eq, _, ok = self._equality_solve(
-                W[None], w[None], free[None], at_lo[None], at_hi[None], lo[None], hi[None]
+                W[None], w[None], at_lo[None], at_hi[None], lo[None], hi[None]
             )
             if not ok[0]:
                 break
             below, above = free & (t_eq[0] < lo_tol), free & (t_eq[0] > hi_tol)
             if not (below | above).any():
-                return t_eq[0]
+                return t_eq[0], status
             at_lo, at_hi = at_lo | below, at_hi | above
         t_as, conv = self._active_set(
             W[None], w[None], at_lo[None], at_hi[None], lo[None], hi[None]
         )
-        return t_as[0] if conv[0] else None
+        return (t_as[0] if conv[0] else None), status
 
     @staticmethod
     def _dense_csc(A: FloatArray) -> sp.csc_matrix:
@@ -506,16 +731,32 @@ class TensionDistributor:
         redundant: bool,
         lo: FloatArray,
         hi: FloatArray,
+        residual: float,
         status: str,
+        W: FloatArray,
     ) -> str:
         if not solvable:
+            if not np.isfinite(W @ W.T).all():
+                return (
+                    f"the wrench matrix entries (up to {np.abs(W).max():.3g}) overflow "
+                    "W W^T; no tensions computed"
+                )
             return (
                 "the wrench matrix W is rank deficient (a singular pose); no tensions balance "
                 "the wrench"
             )
+        solver = ""
+        if status and "infeasible" not in status.lower():
+            solver = f" (the QP solver ended with {status})"
+        lo_tol, hi_tol = _tolerant(lo, hi)
         below = lo - t
         above = t - hi
         i = int(np.argmax(np.maximum(below, above)))
+        if not ((t < lo_tol) | (t > hi_tol)).any():
+            return (
+                f"the tensions balance the wrench only to a relative residual {residual:.3g} "
+                f"> {RESIDUAL_TOL:g}{solver}"
+            )
         if below[i] >= above[i]:
             what = f"{t[i]:.6g} N, below its minimum {lo[i]:.6g} N"
         else:
@@ -525,7 +766,4 @@ class TensionDistributor:
             "workspace)"
         )
         lead = "minimum-norm tension" if redundant else "tension"
-        solver = ""
-        if status and "infeasible" not in status.lower():
-            solver = f" (the QP solver ended with {status})"
         return f"cable {self.cable_names[i]!r}: {lead} {what}; {where}{solver}"

@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Hashable, Sequence
 from pathlib import Path
-from typing import NamedTuple
+from typing import NamedTuple, TypeVar
 
 import numpy as np
 import pinocchio as pin
@@ -18,6 +18,7 @@ from cablekit.robots.urdf import build_model
 __all__ = ["CableRobot", "PlatformGeometry", "RouteSegments", "SpanGeometry", "point_hessians"]
 
 FloatArray = NDArray[np.float64]
+_T = TypeVar("_T")
 
 #: |cos(pitch)| below this is reported as gimbal lock [-].
 GIMBAL_TOLERANCE = 1e-9
@@ -176,6 +177,7 @@ class CableRobot:
         self._neutral = self._initial_neutral(neutral)
         self._pitch = self._euler_pitch(euler_joints)
         self._platform: int | None = None
+        self._derived: dict[Hashable, object] = {}
         self._is_platform: bool | None = None
         self._platform_data: tuple[int, FloatArray, FloatArray] | None = None
 
@@ -303,10 +305,27 @@ class CableRobot:
 
     @property
     def tension_bounds(self) -> tuple[FloatArray, FloatArray]:
-        """Lower and upper tension bounds of every cable, each ``(m,)`` [N]."""
+        """Lower and upper tension bounds of every cable, each ``(m,)`` [N] (read-only)."""
+        return self.derived("tension_bounds", self._tension_bounds)
+
+    def _tension_bounds(self) -> tuple[FloatArray, FloatArray]:
         lo = np.array([c.tension_min for c in self.cables])
         hi = np.array([c.tension_max for c in self.cables])
+        lo.flags.writeable = hi.flags.writeable = False
         return lo, hi
+
+    def derived(self, key: Hashable, build: Callable[[], _T]) -> _T:
+        """A value derived from this robot's model and cables, built on first use.
+
+        The model and cables do not change after construction, so what is
+        computed from them alone (a cable model built from the spec, bound
+        arrays) is kept with the robot instead of being rebuilt per call.
+        """
+        try:
+            return self._derived[key]  # type: ignore[no-any-return]
+        except KeyError:
+            value = self._derived[key] = build()
+            return value
 
     def neutral(self) -> FloatArray:
         """Rest configuration, shape ``(nq,)``."""
@@ -618,6 +637,25 @@ class CableRobot:
         lever = np.matmul(placement[:, :3, :3], offsets_t).transpose(0, 2, 1)
         origin = placement[:, :3, 3]
         return PlatformGeometry(anchors, origin[:, None, :] + lever, lever, origin, jac)
+
+    def _platform_pose(
+        self, q: FloatArray
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """Anchors ``(m, 3)``, attachments, lever arms and J^T ``(nv, 6)`` at one valid q.
+
+        :meth:`_platform_geometry` for one configuration without the batch
+        axis (what a control loop calls every cycle).
+        """
+        if self._platform_data is None:
+            self._platform_geometry(q[None], jacobian=False)
+        assert self._platform_data is not None
+        joint, anchors, offsets_t = self._platform_data
+        model, data = self.model, self.data
+        pin.computeJointJacobians(model, data, q)
+        placement = data.oMi[joint]
+        lever = (placement.rotation @ offsets_t).T
+        jac = pin.getJointJacobian(model, data, joint, pin.LOCAL_WORLD_ALIGNED)
+        return anchors, lever + placement.translation, lever, jac.reshape(6, self.nv).T
 
     def wrench_matrix(self, q: ArrayLike) -> FloatArray:
         """Structure (wrench) matrix of a platform robot: ``(6, m)`` or ``(n, 6, m)``.

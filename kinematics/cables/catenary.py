@@ -844,7 +844,9 @@ class Catenary(CableModel):
         self.names = list(names) if names is not None else [f"c{i + 1}" for i in range(w.size)]
         self.unit_weight = np.broadcast_to(w, (len(self.names),)).copy()
         self.ea = np.broadcast_to(np.asarray(ea, dtype=float), self.unit_weight.shape).copy()
-        for i, (wi, ei) in enumerate(zip(self.unit_weight, self.ea)):
+        ok = (self.unit_weight > 0) & np.isfinite(self.unit_weight) & (self.ea > 0)
+        for i in np.flatnonzero(~ok):
+            wi, ei = self.unit_weight[i], self.ea[i]
             if not wi > 0 or not np.isfinite(wi):
                 raise CatenaryError(
                     f"unit weight {wi} N/m is not valid; a catenary needs a finite weight > 0 "
@@ -859,6 +861,7 @@ class Catenary(CableModel):
                     values={"ea": float(ei)},
                 )
         self._inv_ea = _inverse_ea(self.ea)
+        self._elastic = bool(np.isfinite(self.ea).any())
 
     @classmethod
     def from_cables(cls, cables: Sequence[Cable]) -> Catenary:
@@ -875,7 +878,7 @@ class Catenary(CableModel):
     @property
     def elastic(self) -> bool:
         """True when any cable has a finite EA."""
-        return bool(np.isfinite(self.ea).any())
+        return self._elastic
 
     def state(self, anchor: ArrayLike, attach: ArrayLike, parameter: ArrayLike) -> CableState:
         """Forces and lengths for chord tensions ``parameter`` ``(..., m)`` [N].

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import qpsolvers
 
-from cablekit.control.tension_distribution import TensionDistributor
+from cablekit.control.tension_distribution import TensionDistributor, TensionResult
 from cablekit.errors import TensionBoundsError
 
 
@@ -70,7 +70,7 @@ def test_random_redundant_matches_independent_qp():
 class _OsqpOnly(TensionDistributor):
     """Skips the batched active-set stage, so every bounded sample goes through OSQP."""
 
-    def solve(self, W, w):
+    def solve(self, W, w, bounds=None, start=None):
         original = self._active_set
         calls = {"n": 0}
 
@@ -82,7 +82,7 @@ class _OsqpOnly(TensionDistributor):
 
         self._active_set = stage
         try:
-            return super().solve(W, w)
+            return super().solve(W, w, bounds, start)
         finally:
             del self._active_set
 
@@ -120,8 +120,25 @@ def test_per_call_bounds():
     W = np.array([[[1.0, 1.0]], [[1.0, 1.0]]])
     r = td.solve(W, np.array([[10.0], [10.0]]), bounds=([[6.0, 0.0], [0.0, 7.0]], 100.0))
     np.testing.assert_allclose(r.tensions, [[6.0, 4.0], [3.0, 7.0]], rtol=1e-14)
-    with pytest.raises(TensionBoundsError, match=r"cable 'c1' \(sample 1\): t_min = 200.0 N"):
-        td.solve(W, np.array([[10.0], [10.0]]), bounds=([[0.0, 0.0], [200.0, 0.0]], 100.0))
+
+
+def test_inverted_per_sample_bounds_make_only_that_sample_infeasible():
+    td = TensionDistributor(2, 0.0, 100.0)
+    W = np.array([[[1.0, 1.0]], [[1.0, 1.0]]])
+    r = td.solve(W, np.array([[10.0], [10.0]]), bounds=([[0.0, 0.0], [200.0, 0.0]], 100.0))
+    assert r.feasible.tolist() == [True, False]
+    np.testing.assert_allclose(r.tensions[0], [5.0, 5.0], rtol=1e-14)
+    assert r.reason[0] == ""
+    assert r.reason[1] == (
+        "cable 'c1': per-sample bounds t_min = 200.0 N, t_max = 100.0 N; valid: numbers with "
+        "t_min <= t_max"
+    )
+    assert np.isnan(r.tensions[1]).all() and np.isnan(r.residual[1])
+    r = td.solve(W, np.array([[10.0], [10.0]]), bounds=([[0.0, np.nan], [0.0, 0.0]], 100.0))
+    assert r.feasible.tolist() == [False, True]
+    assert "cable 'c2': per-sample bounds t_min = nan N" in r.reason[0]
+    with pytest.raises(TensionBoundsError, match=r"bounds must broadcast to \(2, 2\)"):
+        td.solve(W, np.array([[10.0], [10.0]]), bounds=(np.zeros(3), 100.0))
 
 
 def test_bad_input():
@@ -129,11 +146,41 @@ def test_bad_input():
         TensionDistributor(2, [0.0, 5.0], [1.0, 1.0])
     with pytest.raises(TensionBoundsError, match="weight -1.0 is not valid"):
         TensionDistributor(2, 0.0, 1.0, weights=[1.0, -1.0])
+    with pytest.raises(
+        TensionBoundsError, match=r"t_min has shape \(3,\); valid: a scalar or \(2,\)"
+    ):
+        TensionDistributor(2, [0.0, 1.0, 2.0], 5.0)
+    with pytest.raises(TensionBoundsError, match="t_max contains NaN"):
+        TensionDistributor(2, 0.0, [1.0, np.nan])
     td = TensionDistributor(2, 0.0, 1.0)
-    with pytest.raises(TensionBoundsError, match="non-finite entry nan"):
-        td.solve(np.array([[1.0, np.nan]]), np.array([1.0]))
     with pytest.raises(TensionBoundsError, match=r"W must be \(k, 2\)"):
         td.solve(np.ones((1, 3)), np.ones(1))
+    with pytest.raises(TensionBoundsError, match=r"start must be \(2,\) or \(1, 2\)"):
+        td.solve(np.ones((1, 2)), np.ones(1), start=np.ones(3))
+
+
+def test_non_finite_sample_is_infeasible_not_an_error():
+    W, w = _problems(6, seed=11)
+    td = TensionDistributor(8, 100.0, 5000.0)
+    clean = td.solve(W, w)
+    Wb, wb = W.copy(), w.copy()
+    Wb[2, 3, 5] = np.nan
+    wb[4, 1] = -np.inf
+    r = td.solve(Wb, wb)
+    assert not r.feasible[2] and not r.feasible[4]
+    assert r.reason[2] == (
+        "W has a non-finite entry nan at index (3, 5) of this sample; entries must be finite"
+    )
+    assert r.reason[4] == (
+        "w has a non-finite entry -inf at index (1,) of this sample; entries must be finite"
+    )
+    assert np.isnan(r.tensions[[2, 4]]).all() and np.isnan(r.residual[[2, 4]]).all()
+    others = [0, 1, 3, 5]
+    np.testing.assert_array_equal(r.tensions[others], clean.tensions[others])
+    np.testing.assert_array_equal(r.feasible[others], clean.feasible[others])
+    # the single-pose path hands non-finite input to the same per-sample verdict
+    one = td.solve(Wb[2], wb[2])
+    assert not one.feasible[0] and one.reason[0] == r.reason[2]
 
 
 def test_one_pose_calls_match_the_batch():
@@ -192,3 +239,177 @@ def test_arm_gravity_balance_small_wrench_against_independent_solvers():
                 options={"ftol": 1e-15, "maxiter": 1000},
             )
             assert t @ t <= ref.fun * (1 + 1e-8)
+
+
+def _cogiro8_grid():
+    """1e4 cogiro8 poses (x, y in a box around the centre, z varied, no rotation)."""
+    import cablekit
+
+    robot = cablekit.load_robot("cogiro8")
+    x, y, z = np.meshgrid(
+        np.linspace(-6.0, 6.0, 25),
+        np.linspace(-4.0, 4.0, 20),
+        np.linspace(0.2, 5.0, 20),
+        indexing="ij",
+    )
+    qs = np.tile(robot.neutral(), (x.size, 1))
+    qs[:, 0], qs[:, 1], qs[:, 2] = x.ravel(), y.ravel(), z.ravel()
+    W = -np.transpose(robot.cable_jacobian(qs), (0, 2, 1))
+    lo, hi = robot.tension_bounds
+    return W, robot.generalized_gravity(qs), lo, hi
+
+
+def _assert_sample_equal(batch, k, alone):
+    np.testing.assert_array_equal(alone.tensions[0], batch.tensions[k], err_msg=f"sample {k}")
+    assert alone.feasible[0] == batch.feasible[k], (k, batch.reason[k], alone.reason[0])
+    np.testing.assert_array_equal(alone.residual[0], batch.residual[k])
+    assert alone.reason[0] == batch.reason[k]
+
+
+def test_cogiro8_grid_answers_do_not_depend_on_the_batch():
+    """Regression: OSQP was warm-started from the previous (unrelated) sample, so
+    poses of this grid (5622, 6022, 6406, 6806, 8762, 9586) were infeasible in
+    the batch and feasible alone."""
+    W, w, lo, hi = _cogiro8_grid()
+    td = TensionDistributor(8, lo, hi)
+    batch = td.solve(W, w)
+    assert batch.feasible[[5622, 6022, 6406, 6806, 8762, 9586]].all()
+    assert 7900 < batch.feasible.sum() < 8100
+    check = np.union1d(np.flatnonzero(~batch.feasible), np.arange(0, len(w), 25))
+    for k in check:
+        _assert_sample_equal(batch, k, td.solve(W[k : k + 1], w[k : k + 1]))
+    fresh = TensionDistributor(8, lo, hi)
+    for k in check[::20]:
+        _assert_sample_equal(batch, k, fresh.solve(W[k : k + 1], w[k : k + 1]))
+
+
+def _boundary_problems(n, m=8, seed=2):
+    """Small wrenches, per-sample bounds, half the upper bounds infinite, about
+    half the samples infeasible: the samples that reach OSQP."""
+    rng = np.random.default_rng(seed)
+    W = rng.normal(size=(n, 6, m)) * 1e-3
+    lo = rng.uniform(0.0, 500.0, (n, m))
+    hi = lo + rng.uniform(50.0, 5000.0, (n, m))
+    hi[rng.uniform(size=(n, m)) < 0.5] = np.inf
+    width = np.where(np.isfinite(hi), hi - lo, 2000.0)
+    t = lo + width * rng.uniform(-0.5, 1.5, (n, m))
+    return W, np.einsum("nkm,nm->nk", W, t), lo, hi
+
+
+def test_osqp_answers_do_not_depend_on_the_batch():
+    """Regression: with the cross-sample warm start, samples 3 and 20 were feasible
+    in this batch and infeasible alone, and the reasons of samples 0, 2, 22 and
+    23 differed."""
+    W, w, lo, hi = _boundary_problems(30)
+    td = TensionDistributor(8, 0.0, np.inf)
+    batch = td.solve(W, w, bounds=(lo, hi))
+    assert td.stats["osqp"] > 0 and 0 < batch.feasible.sum() < 30
+    for k in range(30):
+        one = td.solve(W[k : k + 1], w[k : k + 1], bounds=(lo[k : k + 1], hi[k : k + 1]))
+        _assert_sample_equal(batch, k, one)
+    reverse = TensionDistributor(8, 0.0, np.inf).solve(
+        W[::-1], w[::-1], bounds=(lo[::-1], hi[::-1])
+    )
+    for k in range(30):
+        _assert_sample_equal(batch, k, TensionResult(*(x[29 - k : 30 - k] for x in reverse)))
+    W, w = _problems(30, seed=4)
+    td = _OsqpOnly(8, 100.0, 5000.0)
+    batch = td.solve(W, w)
+    assert td.stats["osqp"] > 10
+    for k in range(30):
+        _assert_sample_equal(batch, k, td.solve(W[k : k + 1], w[k : k + 1]))
+
+
+def test_single_pose_path_agrees_with_the_batch_to_rounding():
+    W, w, lo, hi = _cogiro8_grid()
+    td = TensionDistributor(8, lo, hi)
+    idx = np.arange(0, len(w), 37)
+    batch = td.solve(W[idx], w[idx])
+    for j, k in enumerate(idx):
+        one = td.solve(W[k], w[k])
+        assert one.feasible[0] == batch.feasible[j]
+        if one.feasible[0]:
+            t = batch.tensions[j]
+            np.testing.assert_allclose(one.tensions[0], t, rtol=0, atol=1e-12 * np.abs(t).max())
+
+
+def test_start_warm_starts_only_its_own_sample():
+    W, w = _problems(12, seed=8)
+    td = _OsqpOnly(8, 100.0, 5000.0)
+    cold = td.solve(W, w)
+    start = cold.tensions + np.random.default_rng(1).normal(0.0, 5.0, cold.tensions.shape)
+    warm = td.solve(W, w, start=start)
+    np.testing.assert_array_equal(warm.feasible, cold.feasible)
+    np.testing.assert_allclose(warm.tensions, cold.tensions, rtol=1e-9, atol=1e-7)
+    moved = start.copy()
+    moved[3] = 4000.0
+    moved[5] = np.nan  # ignored: no warm start for that sample
+    other = td.solve(W, w, start=moved)
+    for k in set(range(12)) - {3, 5}:
+        _assert_sample_equal(warm, k, TensionResult(*(x[k : k + 1] for x in other)))
+        one = td.solve(W[k : k + 1], w[k : k + 1], start=start[k])
+        _assert_sample_equal(warm, k, one)
+    _assert_sample_equal(cold, 5, TensionResult(*(x[5:6] for x in other)))
+
+
+def test_huge_and_infinite_bounds_never_raise():
+    """Regression: osqp.interface.OSQPException escaped ("Lower bound at index 7 is
+    greater than upper bound: 3.1000e+61 > 1.0000e+30")."""
+    W, w = _problems(40, seed=0)
+    td = TensionDistributor(8, 0.0, np.inf)
+    for lo, hi in (
+        (np.r_[np.full(7, 100.0), 3.1e61], np.inf),
+        (1e35, np.inf),
+        (-np.inf, 1e40),
+        (-np.inf, np.inf),
+    ):
+        r = td.solve(W, w, bounds=(np.broadcast_to(lo, (40, 8)), np.broadcast_to(hi, (40, 8))))
+        assert all(bool(f) != bool(s) for f, s in zip(r.feasible, r.reason))
+    open_top = TensionDistributor(8, 100.0, np.inf).solve(W, w)
+    capped = TensionDistributor(8, 100.0, 1e7).solve(W, w)
+    assert open_top.feasible.all() and capped.feasible.all()
+    np.testing.assert_allclose(open_top.tensions, capped.tensions, rtol=1e-9)
+
+
+def test_osqp_errors_become_per_sample_reasons(monkeypatch):
+    import osqp
+    from osqp.interface import OSQPException
+
+    from cablekit.errors import SolverError
+
+    W, w = _problems(4, seed=3)
+    real_solve = osqp.OSQP.solve
+    calls = {"n": 0}
+
+    def flaky(self, *args, **kwargs):
+        calls["n"] += 1
+        if calls["n"] == 2:
+            raise OSQPException(1)
+        return real_solve(self, *args, **kwargs)
+
+    monkeypatch.setattr(osqp.OSQP, "solve", flaky)
+    r = _OsqpOnly(8, 100.0, 5000.0).solve(W, w)
+    assert r.feasible.sum() == 3 and not r.feasible[1]
+    assert r.reason[1].endswith("(the QP solver ended with OSQP error 1: data validation)")
+
+    def broken(self, *args, **kwargs):
+        raise RuntimeError("linear system solver crashed")
+
+    monkeypatch.setattr(osqp.OSQP, "solve", broken)
+    with pytest.raises(SolverError, match="linear system solver crashed") as info:
+        _OsqpOnly(8, 100.0, 5000.0).solve(W, w)
+    assert info.value.solver == "osqp"
+
+
+def test_no_solution_has_nan_residual():
+    rng = np.random.default_rng(2)
+    W = np.zeros((2, 6, 8))
+    W[:, :3] = rng.normal(size=(2, 3, 8))
+    w = np.ones((2, 6))
+    w[1, 3:] = 0.0  # consistent: in the range of the rank-3 W
+    r = TensionDistributor(8, -1e4, 1e4).solve(W, w)
+    assert not r.feasible[0] and np.isnan(r.residual[0]) and np.isnan(r.tensions[0]).all()
+    assert "rank deficient" in r.reason[0]
+    assert r.feasible[1] and r.residual[1] <= 1e-9 and r.reason[1] == ""
+    one = TensionDistributor(8, -1e4, 1e4).solve(W[0], w[0])
+    assert np.isnan(one.residual[0]) and one.reason[0] == r.reason[0]

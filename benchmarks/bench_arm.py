@@ -6,8 +6,12 @@ Baselines run in the same process:
   (q = 0), with the same tolerances (tool 1e-9 m / 1e-9 rad, step 1e-10 rad),
   over the 24 control points, for a sweep of null-space gains k_p (the seed
   gives none); "best" is the fastest gain that converges on all 24 points.
-- Stiffness: central differences of the static residual (16 residual
-  evaluations of the robot's public kinematics) against the exact model.
+- Stiffness at one q: central differences of the static residual
+  r(q) = J_l^T t(q) + g(q) - J_p^T F (16 residual evaluations, each one
+  ``computeJointJacobians`` and a Pinocchio frame Jacobian per route frame,
+  vectorised span sums, the held cables' Elastic law t(q) =
+  run_tension(l(q), L0)) against the exact eq. 43. The baseline's model,
+  data and cable law are built outside the timed call (warm), ours inside.
 - Map: the 24 IK solves plus 24 stiffness evaluations.
 """
 
@@ -17,12 +21,14 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 
 import cablekit
-from cablekit.control import stiffness, stiffness_map
-from cablekit.control.stiffness import cable_axial_stiffness
+from cablekit.control import balancing_tensions, stiffness, stiffness_map
+from cablekit.control.stiffness import joint_stiffness
 from cablekit.control.stiffness_planning import PLANNING_TARGET, control_points
 from cablekit.kinematics import solve_ik, solve_ik_gradient_projection
+from cablekit.kinematics.cables import Elastic
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from timing import median_time  # noqa: E402
@@ -46,23 +52,71 @@ def sweep(robot, solver, repeat=3, **kwargs):
     return statistics.median(times), its, ok, err
 
 
-def residual(robot, q, t, wrench):
-    jl = robot.cable_jacobian(q)
-    jp = robot.frame_jacobian(q, "tool")
-    return jl.T @ t + robot.generalized_gravity(q) - jp.T @ wrench
+class FrameByFrameResidual:
+    """The static residual as a user writes it: frame Jacobians one by one, spans vectorised."""
+
+    def __init__(self, robot, wrench):
+        self.model, self.data = robot.model, robot.model.createData()
+        routes = robot.route_segments
+        self.frames = [int(f) for f in routes.frames]
+        self.a, self.b, self.incidence = routes.seg_a, routes.seg_b, routes.incidence
+        self.tool = robot.frame_id("tool")
+        self.cables = Elastic.from_cables(robot.cables)
+        self.wrench = wrench
+
+    def terms(self, q):
+        """Cable lengths l [m], J_l [m/rad], J_p and g(q) [N m] at ``q``."""
+        model, data, lwa = self.model, self.data, pin.LOCAL_WORLD_ALIGNED
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacements(model, data)
+        jac = np.array([pin.getFrameJacobian(model, data, f, lwa)[:3] for f in self.frames])
+        pos = np.array([data.oMf[f].translation for f in self.frames])
+        delta = pos[self.b] - pos[self.a]
+        seg_len = np.linalg.norm(delta, axis=1)
+        rows = np.einsum("sk,skv->sv", delta / seg_len[:, None], jac[self.b] - jac[self.a])
+        jp = pin.getFrameJacobian(model, data, self.tool, lwa)
+        g = pin.computeGeneralizedGravity(model, data, q)
+        return self.incidence @ seg_len, self.incidence @ rows, jp, g
+
+    def residual(self, q, rest):
+        """r(q) [N m] with held runs of unstretched length ``rest`` [m]."""
+        lengths, jl, jp, g = self.terms(q)
+        return jl.T @ self.cables.run_tension(lengths, rest) + g - jp.T @ self.wrench
+
+    def stiffness(self, q, t_ref, h=1e-5):
+        """K_theta by central differences [N m/rad], the motors held at (q, t_ref)."""
+        rest = self.cables.unstretched_run(self.terms(q)[0], t_ref)
+        cols = []
+        for j in range(len(q)):
+            e = np.zeros(len(q))
+            e[j] = h
+            cols.append((self.residual(q + e, rest) - self.residual(q - e, rest)) / (2 * h))
+        return np.column_stack(cols)
 
 
-def fd_joint_stiffness(robot, q, t, wrench, h=1e-5):
-    kc = cable_axial_stiffness(robot, q)
-    l0 = robot.cable_lengths(q)
-    cols = []
-    for j in range(robot.nv):
-        e = np.zeros(robot.nv)
-        e[j] = h
-        rp = residual(robot, q + e, t + kc * (robot.cable_lengths(q + e) - l0), wrench)
-        rm = residual(robot, q - e, t + kc * (robot.cable_lengths(q - e) - l0), wrench)
-        cols.append((rp - rm) / (2 * h))
-    return np.column_stack(cols)
+def stiffness_at_one_q(robot):
+    """Section "stiffness at one q": ours vs the frame-by-frame FD baseline."""
+    rng = np.random.default_rng(0)
+    while True:  # a random q within +-0.5 rad where gravity can be balanced (>= 20 N)
+        q = rng.uniform(-0.5, 0.5, robot.nq)
+        bal = balancing_tensions(robot, q)
+        if bal.feasible[0]:
+            break
+    t = bal.tensions[0]
+    zero = np.zeros(6)
+    baseline = FrameByFrameResidual(robot, zero)
+    t_ours = median_time(lambda: stiffness(robot, q, t), number=200)
+    t_kernel = median_time(lambda: joint_stiffness(robot, q, t, zero), number=200)
+    t_fd = median_time(lambda: baseline.stiffness(q, t), number=20)
+    ours = stiffness(robot, q, t).joint
+    fd = baseline.stiffness(q, t)
+    err = np.abs(fd - ours).max() / np.abs(ours).max()
+    print(
+        f"stiffness at one q (balancing tensions): ours stiffness() {t_ours * 1e6:.0f} us "
+        f"(K_theta + compliance, k_z, K_t), joint_stiffness kernel {t_kernel * 1e6:.0f} us; "
+        f"baseline central FD of r(q), frame by frame (K_theta only) {t_fd * 1e6:.0f} us, "
+        f"max |FD - ours| / max |ours| = {err:.1e}; ratio {t_fd / t_ours:.1f}x"
+    )
 
 
 def main() -> None:
@@ -93,17 +147,7 @@ def main() -> None:
             f"{best[1] / t_placo:.1f}x faster, iterations {it_placo} vs {best[2]}"
         )
 
-    rng = np.random.default_rng(0)
-    q = rng.uniform(-0.5, 0.5, robot.nq)
-    t = np.full(robot.num_cables, 20.0)
-    wrench = np.array([0.0, 0.0, -1.0, 0.0, 0.0, 0.0])
-    t_exact = median_time(lambda: stiffness(robot, q, t, wrench), number=20)
-    t_fd = median_time(lambda: fd_joint_stiffness(robot, q, t, wrench), number=3)
-    err = np.abs(stiffness(robot, q, t, wrench).joint - fd_joint_stiffness(robot, q, t, wrench))
-    print(
-        f"stiffness: exact {t_exact * 1e3:.3f} ms, central FD (joint part only) "
-        f"{t_fd * 1e3:.3f} ms, ratio {t_fd / t_exact:.1f}x, max |exact - FD| {err.max():.1e}"
-    )
+    stiffness_at_one_q(robot)
 
     t_map = median_time(lambda: stiffness_map(robot), repeat=5)
     print(f"whole map (24 IK + 24 stiffness): median {t_map * 1e3:.1f} ms")

@@ -2,11 +2,12 @@
 
 1. Catenary inverse dynamics of cdpr6 over the seed circle (629 poses):
    ``inverse_dynamics(..., "catenary")`` (batched Newton, analytic Jacobian)
-   against a paper-style baseline: per pose, scipy ``minimize`` with SLSQP
-   on f^T f (f = equilibrium residual / ||tau||, variables the horizontal
-   tensions H), bounds 0...1e5 N, started from the straight-line solution,
-   finite-difference gradients (scipy's default), the same Pinocchio
-   geometry and rnea as ours. Accuracy of both is printed.
+   against the baselines of ``bench_core.py``, per pose, on the same
+   physics (the model's ``state``, Pinocchio's geometry and rnea, the
+   straight-line start): the headline one, ``scipy.optimize.root`` (hybr)
+   with the exact Jacobian, and the paper's, SLSQP on f^T f (f = equilibrium
+   residual / ||tau||, variables the chord tensions), bounds 0...1e5 N,
+   finite-difference gradients (scipy's default). Accuracy of each is printed.
 2. cogiro8 tension distribution over its circle (1001 poses): our
    ``TensionDistributor.solve`` (batched, and one pose per call as a
    control loop would) against ``qpsolvers.solve_qp`` per pose with every
@@ -30,13 +31,13 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import qpsolvers  # noqa: E402
-from scipy.optimize import minimize  # noqa: E402
+from bench_core import per_pose, poses, root_hybr, slsqp  # noqa: E402
 
 import cablekit  # noqa: E402
 from cablekit.control import TensionDistributor, inverse_dynamics  # noqa: E402
-from cablekit.control.inverse_dynamics import _geometry  # noqa: E402
 from cablekit.kinematics.cables import Catenary  # noqa: E402
 from cablekit.reproduce.cdpr import cogiro_trajectory, seed_trajectory  # noqa: E402
 
@@ -50,41 +51,9 @@ def median_time(fn: Callable[[], object], repeat: int) -> float:
     return statistics.median(times)
 
 
-def slsqp_pose(robot, model, q, v, a):
-    """The paper's method for one pose: SLSQP on f^T f from the straight-line start."""
-    geo = _geometry(robot, q[None])
-    tau = robot.rnea(q, v, a)
-    scale = np.linalg.norm(tau)
-    A, B = geo.anchor[0], geo.attach[0]
-    JB, JA = geo.j_attach[0], geo.j_anchor[0]
-    u = (A - B) / np.linalg.norm(A - B, axis=1, keepdims=True)
-    W = np.einsum("mkv,mk->vm", JB, u)
-    t0 = np.linalg.solve(W, tau)
-    h0 = model.parameter_from_tension(A, B, np.maximum(t0, 1.0))
-
-    def residual(h):
-        s = model.state(A, B, np.maximum(h, 1e-3))
-        return (
-            np.einsum("mkv,mk->v", JB, s.force) + np.einsum("mkv,mk->v", JA, s.anchor_force) - tau
-        ) / scale
-
-    def objective(h):
-        f = residual(h)
-        return f @ f
-
-    res = minimize(
-        objective,
-        h0,
-        method="SLSQP",
-        bounds=[(0.0, 1e5)] * len(h0),
-        options={"ftol": 1e-22, "maxiter": 500},
-    )
-    return res.x, float(np.linalg.norm(residual(res.x)))
-
-
 def bench_catenary(quick: bool) -> None:
     robot = cablekit.load_robot("cdpr6")
-    model = Catenary([c.unit_weight for c in robot.cables], names=robot.cable_names)
+    model = Catenary.from_cables(robot.cables)
     t, q, v, a = seed_trajectory()
     n = len(t)
     ours = median_time(lambda: inverse_dynamics(robot, q, v, a, "catenary"), 3 if quick else 7)
@@ -93,40 +62,36 @@ def bench_catenary(quick: bool) -> None:
         lambda: [inverse_dynamics(robot, q[k], v[k], a[k], "catenary") for k in range(0, n, 21)],
         3,
     ) / len(range(0, n, 21))
-    idx = range(0, n, 63 if quick else 21)
-    base_times, base_res, base_err = [], [], []
-    for k in idx:
-        t0 = time.perf_counter()
-        h, res = slsqp_pose(robot, model, q[k], v[k], a[k])
-        base_times.append(time.perf_counter() - t0)
-        base_res.append(res)
-        base_err.append(np.max(np.abs(h - sol.horizontal[k]) / sol.horizontal[k]))
-    base = statistics.median(base_times)
+    # the baselines' geometry, rnea and straight-line start: vectorised, cost per pose added
+    setup = median_time(lambda: poses(robot, q, v, a), 3) / n
+    all_poses = poses(robot, q, v, a)
+    items = [(all_poses[k], sol.tensions[k]) for k in range(0, n, 63 if quick else 21)]
+    root_b = per_pose(lambda pose: root_hybr(model, pose), model, items, setup)
+    fd_b = per_pose(lambda pose: slsqp(model, pose, False), model, items[::3], setup)
     print("== cdpr6 catenary inverse dynamics, seed circle ==")
     print(
         f"cablekit batched Newton : {1e6 * ours / n:9.1f} us/pose ({n} poses in {ours:.3f} s), "
         f"max relative residual {sol.residual.max():.1e}"
     )
     print(f"cablekit one pose a call: {1e6 * ours_pose:9.1f} us/pose")
+    for label, b in (("root hybr, exact J     ", root_b), ("SLSQP FD grad (paper)  ", fd_b)):
+        print(
+            f"{label} : {1e6 * b.time:9.1f} us/pose (median of {b.poses} poses, "
+            f"{b.evals:.0f} evaluations), relative residual max {b.residual:.1e}; tensions "
+            f"differ from ours by up to {b.diff:.1e}"
+        )
     print(
-        f"SLSQP baseline (paper)  : {1e6 * base:9.1f} us/pose (median of {len(base_times)} "
-        f"poses), relative residual median {statistics.median(base_res):.1e} "
-        f"max {max(base_res):.1e}; H differs from ours by up to {max(base_err):.1e}"
-    )
-    print(
-        f"ratio baseline / cablekit: batched {base / (ours / n):.0f}x, "
-        f"one pose a call {base / ours_pose:.0f}x"
+        f"ratio root-hybr / cablekit: batched {root_b.time / (ours / n):.0f}x, "
+        f"one pose a call {root_b.time / ours_pose:.1f}x "
+        f"(SLSQP-FD / cablekit batched {fd_b.time / (ours / n):.0f}x)"
     )
 
 
 def _cogiro_problem():
+    """Generalized wrench matrices -J_l^T ``(n, nv, m)`` and tau of cogiro8's circle."""
     robot = cablekit.load_robot("cogiro8")
     t, q, v, a = cogiro_trajectory()
-    geo = _geometry(robot, q)
-    u = geo.anchor - geo.attach
-    u /= np.linalg.norm(u, axis=-1, keepdims=True)
-    W = np.einsum("nmkv,nmk->nvm", geo.j_attach, u)
-    return W, robot.rnea(q, v, a)
+    return -robot.cable_jacobian(q).transpose(0, 2, 1), robot.rnea(q, v, a)
 
 
 def bench_distribution(quick: bool) -> None:

@@ -59,6 +59,8 @@ CATENARY_TOL = 1e-10
 LINEAR_TOL = 1e-9
 #: Bound tolerance relative to max(1, |bound|) [-].
 BOUND_TOL = 1e-9
+#: Samples solved together; larger batches go in chunks of this size (memory).
+CHUNK = 4096
 #: Halvings of a sequential-QP step that raises the residual.
 MAX_HALVINGS = 8
 
@@ -189,9 +191,7 @@ class _Cables:
             "nsvk,nsk->nvs", self.jt_anchor, state.danchor_force
         )
         if self.span_cable is not None:
-            summed = np.zeros(out.shape[:2] + (self.num_cables,))
-            np.add.at(summed, (slice(None), slice(None), self.span_cable), out)
-            out = summed
+            out = out @ _incidence(self.span_cable, self.num_cables).T
         return np.asarray(out)
 
     def platform_wrench(self, state: CableState) -> FloatArray:
@@ -388,6 +388,47 @@ def inverse_dynamics(
         one = _one_pose(robot, model, qs[0], vs[0], acc[0], lo, hi, p_start, tol, max_iterations)
         if one is not None:
             return one
+    if n <= CHUNK:
+        return _solve(robot, model, qs, vs, acc, lo, hi, p_start, tol, max_iterations)
+    # in chunks: the memory of a large grid stays that of one chunk (every
+    # sample is solved on its own, so the answers do not depend on the split)
+    parts = [
+        _solve(
+            robot,
+            model,
+            qs[i : i + CHUNK],
+            vs[i : i + CHUNK],
+            acc[i : i + CHUNK],
+            lo,
+            hi,
+            None if p_start is None else p_start[i : i + CHUNK],
+            tol,
+            max_iterations,
+        )  # fmt: skip
+        for i in range(0, n, CHUNK)
+    ]
+    arrays = {
+        f: np.concatenate([getattr(part, f) for part in parts])
+        for f in InverseDynamicsResult._fields
+        if f not in ("reason", "model")
+    }
+    return parts[0]._replace(reason=[r for part in parts for r in part.reason], **arrays)
+
+
+def _solve(
+    robot: CableRobot,
+    model: CableModel,
+    qs: FloatArray,
+    vs: FloatArray,
+    acc: FloatArray,
+    lo: FloatArray,
+    hi: FloatArray,
+    p_start: FloatArray | None,
+    tol: float,
+    max_iterations: int,
+) -> InverseDynamicsResult:
+    """:func:`inverse_dynamics` of one batch of validated samples."""
+    n, m = len(qs), robot.num_cables
     tau = _rnea(robot, qs, vs, acc)
     cables = _Cables.of(robot, qs)
     scale = np.linalg.norm(tau, axis=1)
@@ -397,6 +438,7 @@ def inverse_dynamics(
     t_lin, ok_lin, why_lin = _linear_solve(robot, Wg, tau, scale, lo, hi, unit.valid)
     if model.linear and isinstance(model, Straight):
         per_span = model if cables.span_cable is None else model.for_spans(cables.span_cable)
+        assert isinstance(per_span, Straight)
         state = per_span.scaled(unit, cables.span_parameters(t_lin))
         out = _finish(
             robot, model, cables, tau, scale, t_lin, ok_lin, why_lin, np.zeros(n, int), state
@@ -681,8 +723,13 @@ def _per_cable(cables: _Cables | _PlatformCables, values: FloatArray, first: boo
 def _sum_spans(cables: _Cables | _PlatformCables, values: FloatArray) -> FloatArray:
     if cables.span_cable is None:
         return values
-    out = np.zeros((len(values), cables.num_cables))
-    np.add.at(out, (slice(None), cables.span_cable), values)
+    return np.asarray(values @ _incidence(cables.span_cable, cables.num_cables).T)
+
+
+def _incidence(span_cable: NDArray[np.int_], num_cables: int) -> FloatArray:
+    """``(m, S)`` ones where span s belongs to cable i: ``values @ incidence.T`` sums spans."""
+    out = np.zeros((num_cables, len(span_cable)))
+    out[span_cable, np.arange(len(span_cable))] = 1.0
     return out
 
 
@@ -699,7 +746,7 @@ def _initial(
     size = np.nanmax(np.abs(p), axis=1, initial=0.0, keepdims=True) if p.size else p
     p = np.maximum(p, np.maximum(2.5 * floor, 1e-3 * np.maximum(size, 1.0)))
     if p_start is not None:
-        usable = (np.isfinite(p_start) & (p_start > 2.0 * floor)).all(axis=1)
+        usable = np.asarray((np.isfinite(p_start) & (p_start > 2.0 * floor)).all(axis=1))
         p = np.where(usable[:, None], p_start, p)
     return p, floor
 
@@ -723,10 +770,10 @@ def _newton(
     converged = np.zeros(n, dtype=bool)
     iterations = np.zeros(n, dtype=int)
     reasons: dict[int, str] = {}
-    failed = ~np.isfinite(p).all(axis=1)
+    failed: BoolArray = np.asarray(~np.isfinite(p).all(axis=1))
     for k in np.flatnonzero(failed):
         reasons[int(k)] = _degenerate_reason(robot, np.isfinite(p[k]))
-    active = ~failed
+    active: BoolArray = np.asarray(~failed)
     cap = 1e4 * (scale + np.nan_to_num(np.abs(t_lin), nan=0.0).max(axis=1, initial=0.0))
     final = _States(n)
     for _ in range(max_iterations + 1):
@@ -795,7 +842,7 @@ def _newton_step(J: FloatArray, r: FloatArray) -> tuple[FloatArray, BoolArray]:
         if singular.any():
             step[regular] = -np.linalg.solve(J[regular], r[regular][..., None])[..., 0]
         else:
-            step = -np.linalg.solve(J, r[..., None])[..., 0]
+            step = np.asarray(-np.linalg.solve(J, r[..., None])[..., 0], dtype=np.float64)
     except np.linalg.LinAlgError:  # one sample, exactly singular
         singular[:] = True
     singular |= ~np.isfinite(step).all(axis=1)
@@ -828,7 +875,7 @@ class _States:
 
 
 def _take_state(state: CableState, mask: BoolArray) -> CableState:
-    return CableState(*(x[mask] for x in state))
+    return CableState._make(x[mask] for x in state)
 
 
 def _damped(
@@ -902,7 +949,7 @@ def _converged_result(
     state = None
     if isinstance(known, CableState) and converged.all():
         state = known
-    elif isinstance(known, tuple) and len(known[0]) == converged.sum():
+    elif isinstance(known, tuple) and not isinstance(known, CableState):
         rows, part = known
         nan_state = model.state(
             cables.anchor[:1], cables.attach[:1], np.full((1, p.shape[1]), np.nan)
@@ -951,7 +998,9 @@ def _curvature(
     free = (T > lo) & (TA > lo) & (T < hi) & (TA < hi)
     Wf = Wy * free[:, None, :]
     M = np.einsum("nkm,njm->nkj", Wf, Wy)
-    M += 1e-12 * np.trace(M, axis1=1, axis2=2)[:, None, None] * np.eye(M.shape[1])
+    # regularised: with few (or no) free cables M is singular, lambda then 0 there
+    ridge = np.maximum(1e-12 * np.trace(M, axis1=1, axis2=2), 1e-300)
+    M += ridge[:, None, None] * np.eye(M.shape[1])
     lam = -np.linalg.solve(M, np.einsum("nkm,nm->nk", Wf, T)[..., None])[..., 0]
     c = T * dg + np.einsum("nk,nkm->nm", lam, dJ)
     weight = np.clip(1.0 + c / (g * g), 0.1, 10.0)
@@ -984,10 +1033,10 @@ def _sequential_qp(
     converged = np.zeros(n, dtype=bool)
     iterations = np.zeros(n, dtype=int)
     reasons: dict[int, str] = {}
-    failed = ~np.isfinite(p).all(axis=1)
+    failed: BoolArray = np.asarray(~np.isfinite(p).all(axis=1))
     for k in np.flatnonzero(failed):
         reasons[int(k)] = _degenerate_reason(robot, np.isfinite(p[k]))
-    active = ~failed
+    active: BoolArray = np.asarray(~failed)
     last_step = np.full(n, np.inf)
     base, direction = p.copy(), np.zeros_like(p)
     base_err = np.full(n, np.inf)

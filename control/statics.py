@@ -1,13 +1,18 @@
 """Static equilibrium of the arm on elastic cables, and the seed's hanging-weight test.
 
-With the motors held, cable i is a linear spring of stiffness
-``k_i = EA / (l_drive + l_i(q_ref))`` whose unstretched length ``L0_i`` makes
-it carry ``t_ref_i`` at the reference configuration:
-``t_i(q) = k_i (l_drive + l_i(q) - L0_i)``. Under gravity and a tool wrench F
-the arm settles where the residual of :func:`cablekit.control.stiffness.static_residual`,
+With the motors held, the run of cable i (winch run ``l_drive`` plus path
+``l_i(q)``) keeps the unstretched length ``L0_i`` that makes it carry
+``t_ref_i`` at the reference configuration, and its tension follows the
+:class:`~cablekit.kinematics.cables.Elastic` law (axial stiffness
+``EA(T) = EA0 + c T``, strain on the current length):
+``t_i(q) = run_tension(l_i(q), L0_i)``, i.e. ``EA0 ln((l_drive + l_i)/L0_i)``
+for c = 0. Its rate is ``dt_i/dl_i = k_i(T_i) = EA(T_i) / (l_drive + l_i(q))``,
+the cable stiffness of :func:`~cablekit.control.stiffness.stiffness`. Under
+gravity and a tool wrench F the arm settles where the residual of
+:func:`cablekit.control.stiffness.static_residual`,
 ``r(q) = J_l^T t(q) + g(q) - J_p^T F``, vanishes. :func:`solve_equilibrium`
 finds that q by Newton's method with the exact Jacobian ``dr/dq`` (the joint
-stiffness of :func:`~cablekit.control.stiffness.stiffness` with the same k_i).
+stiffness of :func:`~cablekit.control.stiffness.stiffness` at t(q)).
 
 :func:`weight_test` is the seed's experiment (section 8 (2)): hang a mass on
 the tool, measure the tool's displacement, and compare k = m g / |dz| with
@@ -24,12 +29,13 @@ from numpy.typing import ArrayLike, NDArray
 from cablekit.control.stiffness import (
     SEED_TENSION,
     balancing_tensions,
-    cable_axial_stiffness,
+    elastic_cables,
     joint_stiffness,
     static_residual,
     stiffness,
 )
 from cablekit.errors import StiffnessError
+from cablekit.kinematics.cables import Elastic
 from cablekit.kinematics.ik import check_joint_limits
 from cablekit.robots import CableRobot
 
@@ -52,18 +58,24 @@ class CableSprings(NamedTuple):
     """The cables as springs with the motors held.
 
     Attributes:
-        stiffness: k_i ``(m,)`` [N/m].
-        rest_length: Unstretched length L0_i of winch run plus path ``(m,)`` [m].
-        l_drive: Winch run ``(m,)`` [m].
+        model: The elastic law of every cable (EA0, c, l_drive).
+        rest_length: Unstretched length L0_i of the whole run (winch run plus
+            path) that each held winch keeps ``(m,)`` [m].
+        stiffness: k_i = EA(t_ref_i) / (l_drive + l_i(q_ref)) at the reference
+            ``(m,)`` [N/m].
     """
 
-    stiffness: FloatArray
+    model: Elastic
     rest_length: FloatArray
-    l_drive: FloatArray
+    stiffness: FloatArray
 
     def tensions(self, robot: CableRobot, q: ArrayLike) -> FloatArray:
         """Spring tensions at ``q`` [N] (negative where a cable would be slack)."""
-        return self.stiffness * (self.l_drive + robot.cable_lengths(q) - self.rest_length)
+        return self.tensions_at(robot.cable_lengths(q))
+
+    def tensions_at(self, lengths: ArrayLike) -> FloatArray:
+        """Spring tensions [N] at cable path lengths ``lengths`` ``(m,)`` [m]."""
+        return self.model.run_tension(lengths, self.rest_length)
 
 
 class Equilibrium(NamedTuple):
@@ -119,17 +131,29 @@ class WeightTest(NamedTuple):
 
 
 def cable_springs(robot: CableRobot, q_ref: ArrayLike, tensions: ArrayLike) -> CableSprings:
-    """Springs that carry ``tensions`` [N] at ``q_ref`` with k_i = EA/(l_drive + l_i(q_ref))."""
+    """Held cables that carry ``tensions`` [N] at ``q_ref`` [rad].
+
+    Each run keeps ``L0_i = unstretched_run(l_i(q_ref), t_i)`` of the
+    :class:`~cablekit.kinematics.cables.Elastic` model of the spec's cables.
+
+    Raises:
+        StiffnessError: Tensions not ``(m,)`` finite values >= 0, or an
+            inextensible cable.
+        ConfigurationError: ``q_ref`` outside the joint limits.
+    """
     q = check_joint_limits(robot, q_ref, "q_ref")[0]
     t = np.asarray(tensions, dtype=float)
     if t.shape != (robot.num_cables,) or not np.isfinite(t).all() or (t < 0).any():
         raise StiffnessError(
             f"tensions must be {robot.num_cables} finite values >= 0 [N], got {t.tolist()}"
         )
-    k = cable_axial_stiffness(robot, q)
-    l_drive = np.array([c.l_drive for c in robot.cables])
-    rest = l_drive + robot.cable_lengths(q) - t / k
-    return CableSprings(k, rest, l_drive)
+    model = elastic_cables(robot)
+    lengths = robot.cable_lengths(q)
+    return CableSprings(
+        model=model,
+        rest_length=model.unstretched_run(lengths, t),
+        stiffness=model.axial_stiffness(lengths, t),
+    )
 
 
 def solve_equilibrium(
@@ -158,14 +182,15 @@ def solve_equilibrium(
     reason = f"no convergence in {max_iterations} Newton iterations"
     converged = False
     it = 0
-    t = springs.tensions(robot, q)
+    lengths = robot.cable_lengths(q)
+    t = springs.tensions_at(lengths)
     res = static_residual(robot, q, np.maximum(t, 0.0), f)
     for it in range(1, max_iterations + 1):
-        # A slack cable (spring shorter than its rest length) carries nothing.
+        # A slack cable (run shorter than its rest length) carries nothing.
         taut = t > 0.0
-        k_theta, _ = joint_stiffness(
-            robot, q, np.where(taut, t, 0.0), f, np.where(taut, springs.stiffness, 0.0)
-        )
+        t_taut = np.where(taut, t, 0.0)
+        k = np.where(taut, springs.model.axial_stiffness(lengths, t_taut), 0.0)
+        k_theta, _ = joint_stiffness(robot, q, t_taut, f, k)
         try:
             dq = np.linalg.solve(k_theta, res)
         except np.linalg.LinAlgError:
@@ -175,12 +200,13 @@ def solve_equilibrium(
         norm0 = float(np.linalg.norm(res))
         for _ in range(30):
             q_try = q - dq
-            t_try = springs.tensions(robot, q_try)
+            l_try = robot.cable_lengths(q_try)
+            t_try = springs.tensions_at(l_try)
             res_try = static_residual(robot, q_try, np.maximum(t_try, 0.0), f)
             if float(np.linalg.norm(res_try)) < norm0 or norm0 <= RESIDUAL_TOLERANCE:
                 break
             dq = 0.5 * dq
-        q, t, res = q_try, t_try, res_try
+        q, lengths, t, res = q_try, l_try, t_try, res_try
         if not np.isfinite(res).all() or np.abs(q).max() > np.pi:
             reason = "Newton diverged: the load is beyond what the held cables can carry"
             break

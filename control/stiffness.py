@@ -8,20 +8,22 @@ equilibrium when the residual
 
     r(q) = J_l(q)^T t(q) + g(q) - J_p(q)^T F
 
-vanishes. With the motors held, each cable is a spring, ``dt_i/dl_i = k_i``
-with ``k_i = EA / (l_drive + l_i(q))``. The joint stiffness is the Jacobian of
-that residual (minus the derivative of the generalized force)::
+vanishes. With the motors held, each cable is an elastic run (the
+:class:`~cablekit.kinematics.cables.Elastic` model: axial stiffness
+``EA(T) = EA0 + c T``, strain on the current length), so
+``dt_i/dl_i = k_i(T_i) = EA(T_i) / (l_drive + l_i(q))``; with c = 0 this is
+``EA / (l_drive + l_i(q))``. The joint stiffness is the Jacobian of that
+residual (minus the derivative of the generalized force)::
 
     K_theta = dr/dq = d(J_l^T t)/dq |_t + J_l^T K_c J_l + dg/dq - d(J_p^T F)/dq |_F
 
 Every term is exact: ``dg/dq`` from Pinocchio's
 ``computeGeneralizedGravityDerivatives``; the cable and wrench terms from the
-kinematic Hessian of points of a chain of one-degree-of-freedom joints. For a
-point p with world-aligned linear and angular Jacobian columns ``v_j``,
-``w_j``, ``d v_j / d q_k = w_min(j,k) x v_max(j,k)`` (the classic Hessian of a
-kinematic tree, where the lower index is the ancestor); for a cable segment
-from a to b with ``u = (p_b - p_a)/l``,
-``d^2 l/dq^2 = dJ^T (I - u u^T) dJ / l + sum_k u_k d^2(p_b - p_a)_k/dq^2``.
+point Hessians of :meth:`~cablekit.robots.CableRobot.span_geometry` (chains
+of one-degree-of-freedom joints). For a cable span from a to b with
+``u = (p_b - p_a)/l`` and ``dJ = J_b - J_a``,
+``d^2 l/dq^2 = dJ^T (I - u u^T) dJ / l + sum_k u_k d^2(p_b - p_a)_k/dq^2``,
+summed over the spans of each cable.
 
 The compliance of the tool is ``C = J_p K_theta^-1 J_p^T`` (always defined);
 ``k_z = 1 / C[2, 2]`` is what a hanging weight measures. Where the arm cannot
@@ -32,22 +34,27 @@ rows: those are reported as ``rigid_directions`` with infinite stiffness, and
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
+from scipy.linalg import lapack
 
 from cablekit.control.tension_distribution import TensionDistributor, TensionResult
 from cablekit.errors import StiffnessError
+from cablekit.kinematics.cables import Elastic
 from cablekit.kinematics.ik import check_joint_limits
 from cablekit.robots import CableRobot
+from cablekit.robots.robot import MIN_SEGMENT, point_hessians
 
 __all__ = [
     "SEED_TENSION",
     "Stiffness",
     "balancing_tensions",
     "cable_axial_stiffness",
+    "elastic_cables",
     "joint_stiffness",
     "point_hessians",
     "seed_tensions",
@@ -63,6 +70,8 @@ SEED_TENSION = 20.0
 RIGID_RCOND = 1e-9
 #: Condition number of C[:3, :3] above which K_t is not reported [-].
 MAX_TRANSLATIONAL_CONDITION = 1e9
+#: 1-norm condition number of K_theta above which it counts as singular [-].
+MAX_JOINT_CONDITION = 1e14
 
 
 class Stiffness(NamedTuple):
@@ -91,79 +100,70 @@ class Stiffness(NamedTuple):
     tensions: FloatArray
 
 
-class _Geometry(NamedTuple):
-    """Cable and tool geometry with first and second derivatives at one q."""
+class _ArmGeometry(NamedTuple):
+    """Cable and tool geometry of a batch of n configurations."""
 
-    lengths: FloatArray  # (m,) [m]
-    jacobian: FloatArray  # (m, nv) [m/rad]
-    cable_hessian: FloatArray  # (m, nv, nv): d^2 l_i / dq^2 [m/rad^2]
-    tool_jacobian: FloatArray  # (6, nv)
-    tool_hessian: FloatArray  # (3, nv, nv): d^2 p_tool / dq^2
-    tool_angular_derivative: FloatArray  # (3, nv, nv): d w_j / d q_k
+    lengths: FloatArray  # (n, m) [m]
+    jacobian: FloatArray  # (n, m, nv) [m/rad]
+    cable_hessian: FloatArray | None  # (n, m, nv, nv): d^2 l_i / dq^2 [m/rad^2]
+    tool_jacobian: FloatArray  # (n, 6, nv), LOCAL_WORLD_ALIGNED, linear rows first
 
 
-def point_hessians(jv: FloatArray, jw: FloatArray) -> FloatArray:
-    """Second derivatives of points of a chain of 1-DOF joints.
+def _arm_geometry(robot: CableRobot, qs: FloatArray, hessians: bool) -> _ArmGeometry:
+    """Cable lengths, length Jacobians, (on request) length Hessians and tool Jacobians.
 
-    Args:
-        jv: Linear point Jacobians ``(F, 3, nv)``, world-aligned [m/rad].
-        jw: Angular Jacobians of the bodies carrying the points ``(F, 3, nv)``.
-
-    Returns:
-        ``(F, 3, nv, nv)`` with ``[f, :, j, k] = d^2 p_f / dq_j dq_k``.
+    Per span from a to b (:meth:`~cablekit.robots.CableRobot.span_geometry`):
+    ``l = |b - a|``, ``u = (b - a)/l``, ``dJ = J_b - J_a``, ``dl/dq = u^T dJ``,
+    ``d^2 l/dq^2 = dJ^T (I - u u^T) dJ / l + sum_k u_k (H_b - H_a)_k``; the
+    incidence matrix sums spans into cables.
     """
-    nv = jv.shape[-1]
-    idx = np.arange(nv)
-    lo, hi = np.minimum.outer(idx, idx), np.maximum.outer(idx, idx)
-    return np.asarray(np.cross(jw[:, :, lo], jv[:, :, hi], axis=1), dtype=np.float64)
-
-
-def _geometry(robot: CableRobot, q: FloatArray) -> _Geometry:
-    routes = robot.route_segments
-    model, data = robot.model, robot.data
-    pin.computeJointJacobians(model, data, q)
-    pin.updateFramePlacements(model, data)
-    lwa = pin.LOCAL_WORLD_ALIGNED
-    ids = [*routes.frames.tolist(), robot.frame_id("tool")]
-    jac = np.array([pin.getFrameJacobian(model, data, f, lwa) for f in ids])
-    pos = np.array([data.oMf[f].translation for f in ids])
-    jv, jw = jac[:, :3], jac[:, 3:]
-    hess = point_hessians(jv, jw)
-    a, b = routes.seg_a, routes.seg_b
-    delta = pos[b] - pos[a]
-    seg_len = np.linalg.norm(delta, axis=1)
-    if (seg_len < 1e-12).any():
-        s = int(np.argmin(seg_len))
-        cable = robot.cables[int(routes.seg_cable[s])].name
+    fid = robot.frame_id("tool")
+    span = robot.span_geometry(qs, hessians=hessians)
+    assert span.j_anchor is not None and span.j_attach is not None
+    incidence = robot.route_segments.incidence
+    n, n_seg, _, nv = span.j_anchor.shape
+    delta = (span.attach - span.anchor).reshape(-1, 3)
+    seg_len = np.sqrt(np.einsum("ik,ik->i", delta, delta))
+    i = int(seg_len.argmin())
+    if seg_len[i] < MIN_SEGMENT:
+        cable = robot.cable_names[int(span.cable[i % n_seg])]
         raise StiffnessError(
-            f"cable {cable!r} has a segment of length {seg_len[s]:.3g} m; its direction "
-            "is undefined (valid: > 1e-12 m)"
+            f"cable {cable!r} has a segment of length {seg_len[i]:.3g} m; its direction "
+            f"is undefined (valid: > {MIN_SEGMENT} m)"
         )
     u = delta / seg_len[:, None]
-    djv = jv[b] - jv[a]
-    seg_rows = np.einsum("sk,skv->sv", u, djv)
-    proj = djv - u[:, :, None] * seg_rows[:, None, :]  # (I - u u^T) dJ
-    seg_hess = np.einsum("skv,skw->svw", djv, proj) / seg_len[:, None, None]
-    seg_hess += np.einsum("sk,skvw->svw", u, hess[b] - hess[a])
-    nv = robot.nv
-    idx = np.arange(nv)
-    wt = jw[-1]
-    ang = np.cross(wt[:, idx[None, :]], wt[:, idx[:, None]], axis=0)  # [:, j, k] = w_k x w_j
-    ang = np.where((idx[None, :] < idx[:, None])[None], ang, 0.0)
-    return _Geometry(
-        lengths=routes.incidence @ seg_len,
-        jacobian=routes.incidence @ seg_rows,
-        cable_hessian=np.einsum("ms,svw->mvw", routes.incidence, seg_hess),
-        tool_jacobian=jac[-1],
-        tool_hessian=hess[-1],
-        tool_angular_derivative=ang,
+    dj = (span.j_attach - span.j_anchor).reshape(-1, 3, nv)
+    seg_rows = np.matmul(u[:, None, :], dj)[:, 0, :]
+    cable_hessian = None
+    if hessians:
+        assert span.h_anchor is not None and span.h_attach is not None
+        proj = dj - u[:, :, None] * seg_rows[:, None, :]
+        seg_hess = (np.matmul(dj.swapaxes(1, 2), proj) / seg_len[:, None, None]).reshape(
+            -1, nv * nv
+        )
+        u_row = u[:, None, :]
+        seg_hess += np.matmul(u_row, span.h_attach.reshape(-1, 3, nv * nv))[:, 0, :]
+        seg_hess -= np.matmul(u_row, span.h_anchor.reshape(-1, 3, nv * nv))[:, 0, :]
+        cable_hessian = np.matmul(incidence, seg_hess.reshape(n, n_seg, nv * nv)).reshape(
+            n, -1, nv, nv
+        )
+    model, data = robot.model, robot.data
+    lwa = pin.LOCAL_WORLD_ALIGNED
+    tool = np.empty((n, 6, nv))
+    for k in range(n):
+        pin.computeJointJacobians(model, data, qs[k])
+        pin.updateFramePlacement(model, data, fid)
+        tool[k] = pin.getFrameJacobian(model, data, fid, lwa)
+    return _ArmGeometry(
+        lengths=seg_len.reshape(n, n_seg) @ incidence.T,
+        jacobian=np.matmul(incidence, seg_rows.reshape(n, n_seg, nv)),
+        cable_hessian=cable_hessian,
+        tool_jacobian=tool,
     )
 
 
 def _check_q(robot: CableRobot, q: ArrayLike) -> tuple[FloatArray, bool]:
-    qs, batched = robot.check_configuration(q)
-    check_joint_limits(robot, qs)
-    return qs, batched
+    return check_joint_limits(robot, q), np.ndim(q) == 2
 
 
 def _check_tensions(robot: CableRobot, tensions: ArrayLike, n: int) -> FloatArray:
@@ -181,15 +181,15 @@ def _check_tensions(robot: CableRobot, tensions: ArrayLike, n: int) -> FloatArra
             f"tensions have shape {t.shape}; valid: a scalar, ({m},) or ({n}, {m}) for the "
             f"{m} cables of {robot.name!r}"
         )
-    t = np.broadcast_to(t, (n, m))
-    bad = ~np.isfinite(t) | (t < 0)
-    if bad.any():
-        k, i = (int(v) for v in np.argwhere(bad)[0])
+    t = np.array(np.broadcast_to(t, (n, m)) if t.ndim == 1 and n > 1 else t.reshape(-1, m))
+    ok = (t >= 0.0) & (t < np.inf)  # False for NaN too
+    if not ok.all():
+        k, i = (int(v) for v in np.argwhere(~ok)[0])
         raise StiffnessError(
             f"cable {robot.cable_names[i]!r} has tension {float(t[k, i])!r} N; valid: finite and "
             ">= 0 (a cable can only pull)"
         )
-    return np.array(t)
+    return t
 
 
 def _check_wrench(wrench: ArrayLike | None) -> FloatArray:
@@ -204,22 +204,50 @@ def _check_wrench(wrench: ArrayLike | None) -> FloatArray:
     return f
 
 
-def _axial(robot: CableRobot, lengths: FloatArray) -> FloatArray:
-    """k_i = EA / (l_drive + l_i) [N/m] for cable path lengths ``lengths`` [m]."""
-    ea = np.array([c.ea for c in robot.cables])
-    if not np.isfinite(ea).all():
-        i = int(np.argmin(np.isfinite(ea)))
-        raise StiffnessError(
-            f"cable {robot.cable_names[i]!r} is inextensible (EA = inf); the stiffness "
-            "model needs a finite EA [N] in the robot spec"
-        )
-    return ea / (np.array([c.l_drive for c in robot.cables]) + lengths)
+def elastic_cables(robot: CableRobot) -> Elastic:
+    """The held cables of ``robot`` as :class:`~cablekit.kinematics.cables.Elastic` runs.
+
+    Built once per robot (:meth:`CableRobot.derived
+    <cablekit.robots.CableRobot.derived>`, the same instance as inverse
+    dynamics' ``"elastic"`` model) from the spec's ``ea``, ``ea_per_tension``
+    and ``l_drive`` of each cable; shared, so treat it as read-only.
+
+    Raises:
+        StiffnessError: A cable is inextensible (EA = inf): the stiffness
+            model needs a finite EA.
+    """
+    return robot.derived(("cable_model", Elastic.name), lambda: _build_elastic(robot))
 
 
-def cable_axial_stiffness(robot: CableRobot, q: ArrayLike) -> FloatArray:
-    """Axial stiffness of every cable k_i = EA / (l_drive + l_i(q)) [N/m]: ``(m,)``."""
-    qs, _ = robot.check_configuration(q)
-    return _axial(robot, robot.cable_lengths(qs[0]))
+def _build_elastic(robot: CableRobot) -> Elastic:
+    for c in robot.cables:
+        if not math.isfinite(c.ea):
+            raise StiffnessError(
+                f"cable {c.name!r} is inextensible (EA = inf); the stiffness model needs a "
+                "finite EA [N] in the robot spec"
+            )
+    return Elastic.from_cables(robot.cables)
+
+
+def cable_axial_stiffness(robot: CableRobot, q: ArrayLike, tensions: ArrayLike) -> FloatArray:
+    """Axial stiffness k_i = EA(T_i) / (l_drive + l_i(q)) of every cable [N/m].
+
+    ``EA(T) = EA0 + c T`` (:meth:`Elastic.axial_stiffness
+    <cablekit.kinematics.cables.Elastic.axial_stiffness>`); with c = 0 the
+    tensions do not matter.
+
+    Args:
+        robot: The arm.
+        q: Configuration ``(nq,)`` or ``(n, nq)`` [rad].
+        tensions: Cable tensions [N]: a scalar, ``(m,)`` or ``(n, m)``.
+
+    Returns:
+        ``(m,)``, or ``(n, m)`` for a batch [N/m].
+    """
+    qs, batched = robot.check_configuration(q)
+    t = _check_tensions(robot, tensions, len(qs))
+    k = elastic_cables(robot).axial_stiffness(robot.cable_lengths(qs), t)
+    return k if batched else k[0]
 
 
 def seed_tensions(robot: CableRobot, value: float = SEED_TENSION) -> FloatArray:
@@ -253,12 +281,9 @@ def balancing_tensions(
     f = _check_wrench(wrench)
     hi = robot.tension_bounds[1] if t_max is None else t_max
     dist = TensionDistributor(robot.num_cables, t_min, hi, cable_names=robot.cable_names)
-    W = np.empty((len(qs), robot.nv, robot.num_cables))
-    w = np.empty((len(qs), robot.nv))
-    for k, qk in enumerate(qs):
-        geo = _geometry(robot, qk)
-        W[k] = geo.jacobian.T
-        w[k] = geo.tool_jacobian.T @ f - robot.generalized_gravity(qk)
+    geo = _arm_geometry(robot, qs, hessians=False)
+    W = geo.jacobian.transpose(0, 2, 1)
+    w = geo.tool_jacobian.transpose(0, 2, 1) @ f - robot.generalized_gravity(qs)
     return dist.solve(W, w)
 
 
@@ -269,16 +294,49 @@ def static_residual(
     qs, _ = robot.check_configuration(q)
     t = _check_tensions(robot, tensions, 1)[0]
     f = _check_wrench(wrench)
-    geo = _geometry(robot, qs[0])
+    geo = _arm_geometry(robot, qs[:1], hessians=False)
     g = robot.generalized_gravity(qs[0])
-    return geo.jacobian.T @ t + g - geo.tool_jacobian.T @ f
+    return np.asarray(geo.jacobian[0].T @ t + g - geo.tool_jacobian[0].T @ f)
 
 
-def _external_term(geo: _Geometry, f: FloatArray) -> FloatArray:
-    """d(J_p^T F)/dq at fixed F: ``[j, k] = d(J_p[:, j] . F)/dq_k``."""
-    return np.einsum("k,kjl->jl", f[:3], geo.tool_hessian) + np.einsum(
-        "k,kjl->jl", f[3:], geo.tool_angular_derivative
-    )
+def _external_term(jp: FloatArray, f: FloatArray) -> FloatArray:
+    """d(J_p^T F)/dq at fixed F: ``[j, k] = d(J_p[:, j] . F)/dq_k``.
+
+    Linear rows: ``d v_j/dq_k`` from :func:`point_hessians`; angular rows:
+    ``d w_j/dq_k = w_k x w_j`` for an ancestor joint k < j, else 0.
+    """
+    nv = jp.shape[1]
+    out = np.zeros((nv, nv))
+    if f[:3].any():
+        out += np.einsum("k,kjl->jl", f[:3], point_hessians(jp[:3], jp[3:]))
+    if f[3:].any():
+        idx = np.arange(nv)
+        wt = jp[3:]
+        ang = np.cross(wt[:, idx[None, :]], wt[:, idx[:, None]], axis=0)  # [:, j, k] = w_k x w_j
+        ang = np.where((idx[None, :] < idx[:, None])[None], ang, 0.0)
+        out += np.einsum("k,kjl->jl", f[3:], ang)
+    return out
+
+
+def _joint_stiffness(
+    robot: CableRobot,
+    q: FloatArray,
+    jacobian: FloatArray,
+    cable_hessian: FloatArray,
+    tool_jacobian: FloatArray,
+    tensions: FloatArray,
+    cable_stiffness: FloatArray,
+    wrench: FloatArray,
+) -> FloatArray:
+    """Eq. 43 at one q from its geometry (``cable_hessian`` ``(m, nv, nv)``)."""
+    nv = robot.nv
+    k_theta = (tensions @ cable_hessian.reshape(len(tensions), nv * nv)).reshape(nv, nv)
+    k_theta += (jacobian.T * cable_stiffness) @ jacobian
+    # Overwrites robot.data, from which the geometry has already been read.
+    k_theta += pin.computeGeneralizedGravityDerivatives(robot.model, robot.data, q)
+    if wrench.any():
+        k_theta -= _external_term(tool_jacobian, wrench)
+    return np.asarray(k_theta)
 
 
 def stiffness(
@@ -298,15 +356,16 @@ def stiffness(
         wrench: External wrench at the tool ``(6,)`` (force [N], moment [N m],
             world-aligned); default 0.
         cable_stiffness: Axial stiffness of each cable ``(m,)`` [N/m]; default
-            EA / (l_drive + l_i(q)).
+            k_i(T_i) = EA(T_i) / (l_drive + l_i(q)) (:func:`cable_axial_stiffness`).
 
     Returns:
         A :class:`Stiffness`, or a list of them for a batch of configurations.
 
     Raises:
         ConfigurationError: q of the wrong shape, non-finite or outside the limits.
+        FrameNotFoundError: The robot has no ``tool`` frame.
         StiffnessError: Tensions of the wrong shape, negative or NaN; a wrench
-            that is not 6 finite numbers; K_theta singular.
+            that is not 6 finite numbers; an inextensible cable; K_theta singular.
     """
     qs, batched = _check_q(robot, q)
     ts = _check_tensions(robot, tensions, len(qs))
@@ -319,10 +378,19 @@ def stiffness(
                 f"cable_stiffness must be {robot.num_cables} values >= 0 [N/m], got shape "
                 f"{kc_fixed.shape}"
             )
+    geo = _arm_geometry(robot, qs, hessians=True)
+    assert geo.cable_hessian is not None
+    if kc_fixed is None:
+        kc = elastic_cables(robot).axial_stiffness(geo.lengths, ts)
+    else:
+        kc = np.broadcast_to(kc_fixed, ts.shape)
     out = []
-    for qk, tk in zip(qs, ts):
-        k_theta, jp = joint_stiffness(robot, qk, tk, f, kc_fixed)
-        out.append(_cartesian(k_theta, jp, tk))
+    for k in range(len(qs)):
+        jp = geo.tool_jacobian[k]
+        k_theta = _joint_stiffness(
+            robot, qs[k], geo.jacobian[k], geo.cable_hessian[k], jp, ts[k], kc[k], f
+        )
+        out.append(_cartesian(k_theta, jp, ts[k]))
     return out if batched else out[0]
 
 
@@ -338,38 +406,53 @@ def joint_stiffness(
     The kernel of :func:`stiffness` (which validates its input); also the
     exact Newton Jacobian of the static equilibrium (q may then leave the
     joint limits transiently).
+
+    Args:
+        robot: The arm.
+        q: Configuration ``(nq,)`` [rad].
+        tensions: Cable tensions ``(m,)`` [N].
+        wrench: Tool wrench ``(6,)`` [N, N m].
+        cable_stiffness: k_i ``(m,)`` [N/m]; default :func:`cable_axial_stiffness`
+            at ``q`` and ``tensions``.
     """
-    geo = _geometry(robot, q)
-    kc = _axial(robot, geo.lengths) if cable_stiffness is None else cable_stiffness
-    jl = geo.jacobian
-    k_theta = (
-        np.einsum("m,mvw->vw", tensions, geo.cable_hessian)
-        + jl.T @ (kc[:, None] * jl)
-        + pin.computeGeneralizedGravityDerivatives(robot.model, robot.data, q)
-        - _external_term(geo, wrench)
+    geo = _arm_geometry(robot, np.asarray(q, dtype=float)[None], hessians=True)
+    assert geo.cable_hessian is not None
+    if cable_stiffness is None:
+        kc = elastic_cables(robot).axial_stiffness(geo.lengths[0], tensions)
+    else:
+        kc = np.asarray(cable_stiffness, dtype=float)
+    jp = geo.tool_jacobian[0]
+    k_theta = _joint_stiffness(
+        robot, q, geo.jacobian[0], geo.cable_hessian[0], jp, tensions, kc, wrench
     )
-    return k_theta, geo.tool_jacobian
+    return k_theta, jp
 
 
 def _cartesian(k_theta: FloatArray, jp: FloatArray, tensions: FloatArray) -> Stiffness:
-    cond = np.linalg.cond(k_theta)
-    if not np.isfinite(cond) or cond > 1e14:
+    # LAPACK directly: on 8x8 and smaller matrices numpy.linalg's per-call
+    # overhead is most of the cost.
+    lu, _, k_inv_jpt, info = lapack.dgesv(k_theta, jp.T)
+    rcond = lapack.dgecon(lu, lapack.dlange("1", k_theta))[0] if info == 0 else 0.0
+    if not rcond * MAX_JOINT_CONDITION > 1.0:
+        cond = 1.0 / rcond if rcond > 0 else np.inf
         raise StiffnessError(
-            f"the joint stiffness is singular (condition number {cond:.3g}); the arm has "
-            "a mechanism at these tensions (valid: cond < 1e14)"
+            f"the joint stiffness is singular (1-norm condition number {cond:.3g}); "
+            f"the arm has a mechanism at these tensions (valid: < {MAX_JOINT_CONDITION:.0e})"
         )
-    comp = jp @ np.linalg.solve(k_theta, jp.T)
-    sym = 0.5 * (comp + comp.T)
-    u, s, _ = np.linalg.svd(sym)
-    rigid = u[:, s <= RIGID_RCOND * s[0]].T.copy()
+    comp = jp @ k_inv_jpt
+    # Singular values of the symmetric part are the magnitudes of its eigenvalues.
+    eigval, eigvec, _ = lapack.dsyevd(0.5 * (comp + comp.T))
+    s = np.abs(eigval)
+    tiny = RIGID_RCOND * s.max()
+    rigid = eigvec[:, s <= tiny].T.copy()
     czz = comp[2, 2]
-    k_z = 1.0 / czz if czz > RIGID_RCOND * s[0] else np.inf
-    ct = comp[:3, :3]
+    k_z = 1.0 / czz if czz > tiny else np.inf
+    u3, s3, vt3, _ = lapack.dgesdd(comp[:3, :3])
     translational: FloatArray | None = None
     trace = np.inf
-    if np.linalg.cond(ct) < MAX_TRANSLATIONAL_CONDITION:
-        translational = np.linalg.inv(ct)
-        trace = float(np.trace(translational))
+    if s3[0] < MAX_TRANSLATIONAL_CONDITION * s3[2]:
+        translational = (vt3.T / s3) @ u3.T
+        trace = float(translational.trace())
     return Stiffness(
         joint=k_theta,
         compliance=comp,

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Hashable, Sequence
 from pathlib import Path
-from typing import NamedTuple, TypeVar
+from typing import NamedTuple, TypeVar, cast
 
 import numpy as np
 import pinocchio as pin
@@ -115,7 +115,12 @@ def point_hessians(jv: FloatArray, jw: FloatArray) -> FloatArray:
     nv = jv.shape[-1]
     idx = np.arange(nv)
     lo, hi = np.minimum.outer(idx, idx), np.maximum.outer(idx, idx)
-    return np.asarray(np.cross(jw[..., lo], jv[..., hi], axis=-3), dtype=np.float64)
+    a, b = jw[..., lo], jv[..., hi]  # (..., 3, nv, nv)
+    out = np.empty(a.shape)
+    out[..., 0, :, :] = a[..., 1, :, :] * b[..., 2, :, :] - a[..., 2, :, :] * b[..., 1, :, :]
+    out[..., 1, :, :] = a[..., 2, :, :] * b[..., 0, :, :] - a[..., 0, :, :] * b[..., 2, :, :]
+    out[..., 2, :, :] = a[..., 0, :, :] * b[..., 1, :, :] - a[..., 1, :, :] * b[..., 0, :, :]
+    return out
 
 
 class CableRobot:
@@ -322,7 +327,7 @@ class CableRobot:
         arrays) is kept with the robot instead of being rebuilt per call.
         """
         try:
-            return self._derived[key]  # type: ignore[no-any-return]
+            return cast(_T, self._derived[key])
         except KeyError:
             value = self._derived[key] = build()
             return value
@@ -534,7 +539,9 @@ class CableRobot:
 
     def _span_geometry(self, qs: FloatArray, jacobians: bool, hessians: bool) -> SpanGeometry:
         """:meth:`span_geometry` of validated ``(n, nq)`` configurations."""
-        if hessians and any(j.nv != 1 or j.nq != 1 for j in list(self.model.joints)[1:]):
+        if hessians and not self.derived(
+            "one_dof_chain", lambda: all(j.nv == j.nq == 1 for j in list(self.model.joints)[1:])
+        ):
             raise ConfigurationError(
                 f"{self.name}: point Hessians need a chain of 1-DOF joints (nq = nv, "
                 "revolute/prismatic); this model has multi-DOF joints"

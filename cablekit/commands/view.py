@@ -51,8 +51,8 @@ def _run(args: argparse.Namespace) -> int:
         path = viewer.save_html(out)
         print(f"wrote {path.resolve()} ({path.stat().st_size / 1e6:.1f} MB)", flush=True)
         if args.serve:
-            print(f"live scene at {viewer.url} (Ctrl-C to stop)", flush=True)
-            try:
+            try:  # Ctrl-C may come as soon as the line is out
+                print(f"live scene at {viewer.url} (Ctrl-C to stop)", flush=True)
                 while True:
                     time.sleep(0.2)
             except KeyboardInterrupt:

@@ -105,7 +105,9 @@ def test_wrench_matrix_times_tensions_is_the_platform_wrench(cdpr, cogiro):
             # J_platform^T wrench = tau: the wrench does the dynamics
             jac = robot.frame_jacobian(q, "platform")
             gen = np.einsum("nkv,nk->nv", jac, sol.platform_wrench)
-            np.testing.assert_allclose(gen, sol.wrench, rtol=0, atol=1e-9 * np.abs(sol.wrench).max())
+            np.testing.assert_allclose(
+                gen, sol.wrench, rtol=0, atol=1e-9 * np.abs(sol.wrench).max()
+            )
 
 
 def test_static_platform_wrench_is_the_weight(cdpr):
@@ -192,7 +194,9 @@ def test_cogiro8_catenary_never_raises_mid_batch(cogiro, ea):
     lo, hi = robot.tension_bounds
     for k in range(len(q)):
         if sol.feasible[k]:
-            assert (sol.tensions[k] >= lo - 1e-6).all() and (sol.anchor_tensions[k] <= hi + 1e-6).all()
+            assert (sol.tensions[k] >= lo - 1e-6).all() and (
+                sol.anchor_tensions[k] <= hi + 1e-6
+            ).all()
             assert sol.residual[k] <= 1e-9
         else:
             assert "cable" in sol.reason[k] or "singular" in sol.reason[k], sol.reason[k]
@@ -229,11 +233,15 @@ def test_near_vertical_cable_tension_is_the_weight_it_holds():
 def test_bounds_apply_to_the_tension_at_both_ends():
     mass, w, height = 6.0, 3.7, 10.0
     t_b, t_a = mass * 9.81, mass * 9.81 + w * height
-    robot = hanging_robot(0.01, mass=mass, unit_weight=w, height=height, bounds=(0.0, 0.5 * (t_a + t_b)))
+    robot = hanging_robot(
+        0.01, mass=mass, unit_weight=w, height=height, bounds=(0.0, 0.5 * (t_a + t_b))
+    )
     sol = inverse_dynamics(robot, [0.0], [0.0], [0.0], "catenary")
     assert not sol.feasible[0]
     assert "anchor tension" in sol.reason[0] and "above its maximum" in sol.reason[0]
-    robot = hanging_robot(0.01, mass=mass, unit_weight=w, height=height, bounds=(0.5 * (t_a + t_b), 1e5))
+    robot = hanging_robot(
+        0.01, mass=mass, unit_weight=w, height=height, bounds=(0.5 * (t_a + t_b), 1e5)
+    )
     sol = inverse_dynamics(robot, [0.0], [0.0], [0.0], "catenary")
     assert not sol.feasible[0]
     assert "attachment tension" in sol.reason[0] and "below its minimum" in sol.reason[0]
@@ -288,7 +296,9 @@ def test_elastic_law_and_its_stiffness():
     # EA(T) = EA0 + c T: the tangent modulus grows with tension
     ea_t = model.stiffness_ea(tension)
     np.testing.assert_allclose(ea_t, [2.8e4, 2e5 + 8 * 500, 1e4 + 30 * 900])
-    np.testing.assert_allclose(model.axial_stiffness(length, tension), ea_t / (length + [0.5, 0, 2]))
+    np.testing.assert_allclose(
+        model.axial_stiffness(length, tension), ea_t / (length + [0.5, 0, 2])
+    )
     with pytest.raises(cablekit.ConfigurationError, match="'b'.*ea"):
         Elastic([1.0, math.inf], names=["a", "b"])
 
@@ -306,3 +316,89 @@ def test_warm_start_gives_the_same_answer(cdpr):
         prev = sol
     with pytest.raises(cablekit.ConfigurationError, match="start"):
         inverse_dynamics(cdpr, q[0], z[0], z[0], "catenary", start=np.ones(5))
+
+
+# -- property: verdicts per sample, equal to an LP ----------------------------------------
+
+from hypothesis import HealthCheck, assume, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+from scipy.optimize import linprog  # noqa: E402
+
+_ROBOTS = {}
+
+
+def _robot(name):
+    if name not in _ROBOTS:
+        _ROBOTS[name] = cablekit.load_robot(name)
+    return _ROBOTS[name]
+
+
+def _lp_margin(W, w, lo, hi):
+    """Largest s with W t = w, lo + s r <= t <= hi - s r (r = hi - lo): s >= 0 iff feasible."""
+    k, m = W.shape
+    r = hi - lo
+    A_ub = np.vstack([np.hstack([-np.eye(m), r[:, None]]), np.hstack([np.eye(m), r[:, None]])])
+    res = linprog(
+        np.r_[np.zeros(m), -1.0], A_ub=A_ub, b_ub=np.concatenate([-lo, hi]),
+        A_eq=np.hstack([W, np.zeros((k, 1))]), b_eq=w,
+        bounds=[(None, None)] * m + [(None, 0.5)], method="highs",
+    )  # fmt: skip
+    return -res.fun if res.status == 0 else -np.inf
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    name=st.sampled_from(["cdpr6", "cogiro8"]),
+    seed=st.integers(0, 2**32 - 1),
+    lo=st.floats(0.0, 400.0),
+    width=st.sampled_from([300.0, 3000.0, 1e5]),
+)
+def test_property_verdicts_are_per_sample_and_match_an_lp(name, seed, lo, width):
+    robot = _robot(name)
+    rng = np.random.default_rng(seed)
+    n = 6
+    if name == "cdpr6":
+        q = np.column_stack([rng.uniform(-120, 120, (n, 2)), rng.uniform(60, 200, n),
+                             rng.uniform(-0.4, 0.4, (n, 2)), -np.pi + rng.uniform(-0.4, 0.4, n)])  # fmt: skip
+        scale = 1e4
+    else:
+        q = np.column_stack([rng.uniform(-6, 6, n), rng.uniform(-4.5, 4.5, n),
+                             rng.uniform(0.3, 4.8, n), rng.uniform(-0.3, 0.3, (n, 3))])  # fmt: skip
+        scale = 1.0
+    bounds = (lo * scale / 10, lo * scale / 10 + width * scale / 10)
+    v = rng.normal(0, 0.05, (n, 6))
+    a = rng.normal(0, 0.05, (n, 6))
+    sol = inverse_dynamics(robot, q, v, a, "straight", tension_bounds=bounds)
+    W = -np.transpose(robot.cable_jacobian(q), (0, 2, 1))
+    tau = robot.rnea(q, v, a)
+    m = robot.num_cables
+    lo_v, hi_v = np.full(m, bounds[0]), np.full(m, bounds[1])
+    for k in range(n):
+        alone = inverse_dynamics(robot, q[k : k + 1], v[k : k + 1], a[k : k + 1], "straight",
+                                 tension_bounds=bounds)  # fmt: skip
+        assert alone.feasible[0] == sol.feasible[k] and alone.reason[0] == sol.reason[k]
+        np.testing.assert_array_equal(alone.tensions[0], sol.tensions[k])
+        margin = _lp_margin(W[k], tau[k], lo_v, hi_v)
+        assume(abs(margin) > 1e-6)
+        assert sol.feasible[k] == (margin > 0), (margin, sol.reason[k])
+    cat = inverse_dynamics(robot, q, v, a, "catenary", tension_bounds=bounds)
+    for k in range(0, n, 2):
+        alone = inverse_dynamics(robot, q[k : k + 1], v[k : k + 1], a[k : k + 1], "catenary",
+                                 tension_bounds=bounds)  # fmt: skip
+        assert alone.feasible[0] == cat.feasible[k] and alone.reason[0] == cat.reason[k]
+        np.testing.assert_array_equal(alone.tensions[0], cat.tensions[k])
+
+
+def test_chunks_do_not_change_the_answers(cogiro, monkeypatch):
+    import importlib
+
+    module = importlib.import_module("cablekit.control.inverse_dynamics")
+    rng = np.random.default_rng(8)
+    q = np.column_stack([rng.uniform(-6, 6, 30), rng.uniform(-4.5, 4.5, 30), rng.uniform(0.3, 4.8, 30),
+                         np.zeros((30, 3))])  # fmt: skip
+    whole = inverse_dynamics(cogiro, q, 0, 0, "catenary")
+    monkeypatch.setattr(module, "CHUNK", 7)
+    chunked = inverse_dynamics(cogiro, q, 0, 0, "catenary")
+    for field in ("tensions", "anchor_tensions", "residual", "feasible", "parameters"):
+        np.testing.assert_array_equal(getattr(whole, field), getattr(chunked, field))
+    assert whole.reason == chunked.reason and whole.feasible.any() and not whole.feasible.all()

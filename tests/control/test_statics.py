@@ -1,5 +1,7 @@
 """Static equilibrium on elastic cables and the hanging-weight test against k_z."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -7,11 +9,30 @@ import cablekit
 from cablekit.control import balancing_tensions, stiffness, weight_test
 from cablekit.control.statics import cable_springs, solve_equilibrium
 from cablekit.errors import ConfigurationError, StiffnessError
+from cablekit.robots import bundled_urdf_path
+
+EA = 2.8e4  # [N] arm8 spec
+L_DRIVE = 0.5  # [m] arm8 spec
 
 
 @pytest.fixture(scope="module")
 def arm():
     return cablekit.load_robot("arm8")
+
+
+@pytest.fixture(scope="module")
+def arm_c5():
+    """arm8 with EA(T) = EA0 + 5 T."""
+    base = cablekit.load_robot("arm8")
+    cables = [dataclasses.replace(cable, ea_per_tension=5.0) for cable in base.cables]
+    return cablekit.CableRobot.from_urdf(
+        bundled_urdf_path("arm8"), cables, name="arm8", gravity=base.gravity
+    )
+
+
+def log_spring(robot, q, rest):
+    """c = 0 held run: T = EA ln((l_drive + l(q)) / L0) [N]."""
+    return EA * np.log((L_DRIVE + robot.cable_lengths(q)) / rest)
 
 
 def residual(robot, q, tensions, wrench):
@@ -25,8 +46,21 @@ def test_springs_carry_the_reference_tensions(arm):
     t = balancing_tensions(arm, q).tensions[0]
     springs = cable_springs(arm, q, t)
     assert np.allclose(springs.tensions(arm, q), t, rtol=0, atol=1e-9)
-    expected_k = 2.8e4 / (0.5 + arm.cable_lengths(q))
-    assert np.allclose(springs.stiffness, expected_k)
+    run = L_DRIVE + arm.cable_lengths(q)
+    assert np.allclose(springs.rest_length, run * np.exp(-t / EA), rtol=1e-15, atol=0)
+    assert np.allclose(springs.stiffness, EA / run, rtol=1e-15, atol=0)
+
+
+def test_spring_rate_is_the_cable_stiffness(arm_c5):
+    """d t_i / d l_i of the held run = EA(T_i) / (l_drive + l_i) (FD on the law, c = 5)."""
+    q = np.full(arm_c5.nq, 0.1)
+    t = balancing_tensions(arm_c5, q).tensions[0]
+    springs = cable_springs(arm_c5, q, t)
+    lengths = arm_c5.cable_lengths(q)
+    h = 1e-7
+    rate = (springs.tensions_at(lengths + h) - springs.tensions_at(lengths - h)) / (2 * h)
+    assert np.allclose(rate, (EA + 5.0 * t) / (L_DRIVE + lengths), rtol=1e-6, atol=0)
+    assert np.allclose(springs.stiffness, (EA + 5.0 * t) / (L_DRIVE + lengths), rtol=1e-15)
 
 
 def test_unloaded_arm_stays_put(arm):
@@ -56,9 +90,30 @@ def test_loaded_equilibrium_balances_every_force(arm):
     load = np.array([0.0, 0.0, -0.2 * arm.gravity, 0.0, 0.0, 0.0])
     eq = solve_equilibrium(arm, springs, q, load)
     assert eq.converged
-    t_eq = springs.stiffness * (springs.l_drive + arm.cable_lengths(eq.q) - springs.rest_length)
-    assert np.allclose(eq.tensions, t_eq)
+    t_eq = log_spring(arm, eq.q, springs.rest_length)
+    assert np.allclose(eq.tensions, t_eq, rtol=1e-12, atol=0)
     assert np.abs(residual(arm, eq.q, t_eq, load)).max() < 1e-10
+
+
+def test_newton_converges_quadratically_with_tension_dependent_ea(arm_c5):
+    """The exact Jacobian (eq. 43 with k_i(T_i)): ||r|| after step 2 <= ||r||^2 after step 1.
+
+    With the tension term of k_i left out (k_i = EA0 / run) the rate is
+    linear, ~6e-3 per step: 3e-5 N m after step 2 where this reaches 3e-9 N m.
+    """
+    q = np.full(arm_c5.nq, 0.1)
+    t = balancing_tensions(arm_c5, q).tensions[0]
+    springs = cable_springs(arm_c5, q, t)
+    load = np.array([0.0, 0.0, -0.2 * arm_c5.gravity, 0.0, 0.0, 0.0])
+    r1, r2 = (
+        solve_equilibrium(arm_c5, springs, q, load, max_iterations=n).residual for n in (1, 2)
+    )
+    assert r2 <= r1**2
+    eq = solve_equilibrium(arm_c5, springs, q, load)
+    assert eq.converged and not eq.slack
+    assert eq.iterations <= 3
+    t_eq = springs.model.run_tension(arm_c5.cable_lengths(eq.q), springs.rest_length)
+    assert np.abs(residual(arm_c5, eq.q, t_eq, load)).max() < 1e-10
 
 
 def test_sag_is_linear_for_small_loads(arm):
@@ -68,7 +123,11 @@ def test_sag_is_linear_for_small_loads(arm):
 
 
 def test_seed_experiment_numbers(arm):
-    """100 g on the horizontal arm: cablekit's k is 438.6 N/m (seed: 526.3 measured)."""
+    """100 g on the horizontal arm: cablekit's k is 438.6 N/m (seed: 526.3 measured).
+
+    The logarithmic spring law of the held runs moved k by -2.5e-6 relative
+    from the linear law's 438.623 N/m (a second-order effect of the strain).
+    """
     w = weight_test(arm, np.zeros(arm.nq), 0.1)
     assert w.converged
     assert w.k_measured == pytest.approx(438.6, rel=1e-3)
@@ -102,8 +161,8 @@ def test_moderate_load_with_slack_cables_converges(arm):
     load = np.array([0.0, 0.0, -1.0 * arm.gravity, 0.0, 0.0, 0.0])
     eq = solve_equilibrium(arm, springs, q, load)
     assert eq.converged and eq.slack
-    spring = springs.stiffness * (springs.l_drive + arm.cable_lengths(eq.q) - springs.rest_length)
-    assert np.allclose(eq.tensions, np.maximum(spring, 0.0))
+    spring = log_spring(arm, eq.q, springs.rest_length)
+    assert np.allclose(eq.tensions, np.maximum(spring, 0.0), rtol=1e-12, atol=1e-12)
     for name in eq.slack:
         assert eq.tensions[arm.cable_names.index(name)] == 0.0
     assert np.abs(residual(arm, eq.q, eq.tensions, load)).max() < 1e-10

@@ -1,5 +1,7 @@
 """Arm stiffness (seed 002 eq. 43, every term) against finite differences of the static model."""
 
+import dataclasses
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -8,16 +10,36 @@ import cablekit
 from cablekit.control import Stiffness, balancing_tensions, stiffness
 from cablekit.control.stiffness import (
     cable_axial_stiffness,
+    elastic_cables,
     joint_stiffness,
-    point_hessians,
     seed_tensions,
 )
 from cablekit.errors import ConfigurationError, StiffnessError
+from cablekit.kinematics.cables import Elastic
+from cablekit.robots import bundled_urdf_path
+from cablekit.robots.robot import point_hessians
+
+EA = 2.8e4  # [N] arm8 spec
+L_DRIVE = 0.5  # [m] arm8 spec
 
 
 @pytest.fixture(scope="module")
 def arm():
     return cablekit.load_robot("arm8")
+
+
+def arm_with_c(c):
+    """arm8 with ``ea_per_tension = c`` [-] on every cable."""
+    base = cablekit.load_robot("arm8")
+    cables = [dataclasses.replace(cable, ea_per_tension=c) for cable in base.cables]
+    return cablekit.CableRobot.from_urdf(
+        bundled_urdf_path("arm8"), cables, name="arm8", gravity=base.gravity
+    )
+
+
+@pytest.fixture(scope="module")
+def arm_c5():
+    return arm_with_c(5.0)
 
 
 def residual(robot, q, tensions, wrench):
@@ -47,7 +69,7 @@ def test_joint_stiffness_matches_finite_differences(arm, seed):
     t = rng.uniform(5.0, 80.0, arm.num_cables)
     wrench = np.concatenate([rng.normal(size=3), 0.1 * rng.normal(size=3)])
     s = stiffness(arm, q, t, wrench)
-    kc = cable_axial_stiffness(arm, q)
+    kc = cable_axial_stiffness(arm, q, t)
     fd = fd_stiffness(arm, q, t, kc, wrench)
     assert np.abs(s.joint - fd).max() <= 1e-6 * np.abs(fd).max()
 
@@ -208,3 +230,116 @@ def test_singular_joint_stiffness_is_reported(arm):
     """No cables stiffness and no tension: a mechanism, reported, not a crash."""
     with pytest.raises(StiffnessError, match="the joint stiffness is singular"):
         stiffness(arm, np.zeros(8), 0.0, cable_stiffness=np.zeros(12))
+
+
+def elastic_fd_stiffness(robot, q, t_ref, wrench, h=1e-5):
+    """Central differences of r(q) with the held runs of the Elastic law (L0 fixed at q)."""
+    model = Elastic.from_cables(robot.cables)
+    rest = model.unstretched_run(robot.cable_lengths(q), t_ref)
+    cols = []
+    for j in range(robot.nv):
+        e = np.zeros(robot.nv)
+        e[j] = h
+        rp = residual(robot, q + e, model.run_tension(robot.cable_lengths(q + e), rest), wrench)
+        rm = residual(robot, q - e, model.run_tension(robot.cable_lengths(q - e), rest), wrench)
+        cols.append((rp - rm) / (2 * h))
+    return np.column_stack(cols)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_tension_dependent_stiffness_is_the_jacobian_of_the_static_residual(arm_c5, seed):
+    """c = 5: K_theta = dr/dq with t(q) = run_tension(l(q), L0), balancing tensions."""
+    rng = np.random.default_rng(100 + seed)
+    lo, hi = arm_c5.model.lowerPositionLimit, arm_c5.model.upperPositionLimit
+    # Draw within the limits until gravity can be balanced with every cable >= 20 N.
+    for _ in range(50):
+        q = rng.uniform(lo, hi)
+        bal = balancing_tensions(arm_c5, q, t_min=20.0)
+        if bal.feasible[0]:
+            break
+    assert bal.feasible[0], bal.reason[0]
+    t = bal.tensions[0]
+    s = stiffness(arm_c5, q, t)
+    fd = elastic_fd_stiffness(arm_c5, q, t, np.zeros(6))
+    assert np.linalg.norm(s.joint - fd) <= 1e-7 * np.linalg.norm(fd)
+    # The tension term is not negligible here: dropping it misses the FD by far more.
+    kc0 = EA / (L_DRIVE + arm_c5.cable_lengths(q))
+    without_c = stiffness(arm_c5, q, t, cable_stiffness=kc0).joint
+    assert np.linalg.norm(without_c - fd) > 1e3 * np.linalg.norm(s.joint - fd)
+
+
+def test_axial_stiffness_is_ea_of_tension_over_the_run(arm_c5):
+    """k_i = (EA0 + c T_i) / (l_drive + l_i(q)) [N/m]."""
+    q = np.full(arm_c5.nq, 0.2)
+    t = np.linspace(10.0, 300.0, arm_c5.num_cables)
+    expected = (EA + 5.0 * t) / (L_DRIVE + arm_c5.cable_lengths(q))
+    assert np.allclose(cable_axial_stiffness(arm_c5, q, t), expected, rtol=1e-15, atol=0)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_c0_cable_stiffness_is_the_previous_formula(arm, seed):
+    """c = 0: K_c is exactly EA / (l_drive + l_i(q)) whatever the tensions."""
+    rng = np.random.default_rng(200 + seed)
+    q = rng.uniform(-0.6, 0.6, arm.nq)
+    t = rng.uniform(5.0, 300.0, arm.num_cables)
+    previous = EA / (L_DRIVE + arm.cable_lengths(q))
+    kc = cable_axial_stiffness(arm, q, t)
+    assert np.abs(kc - previous).max() <= 1e-15 * previous.max()
+    k_default = stiffness(arm, q, t).joint
+    k_previous = stiffness(arm, q, t, cable_stiffness=previous).joint
+    assert np.linalg.norm(k_default - k_previous) <= 1e-15 * np.linalg.norm(k_previous)
+
+
+def previous_joint_stiffness(robot, q, t, kc):
+    """Eq. 43 as cablekit computed it before the one geometry path (frame by frame)."""
+    model, data = robot.model, robot.model.createData()
+    routes = robot.route_segments
+    pin.computeJointJacobians(model, data, q)
+    pin.updateFramePlacements(model, data)
+    lwa = pin.LOCAL_WORLD_ALIGNED
+    jac = np.array([pin.getFrameJacobian(model, data, int(f), lwa) for f in routes.frames])
+    pos = np.array([data.oMf[int(f)].translation for f in routes.frames])
+    jv, jw = jac[:, :3], jac[:, 3:]
+    hess = point_hessians(jv, jw)
+    a, b = routes.seg_a, routes.seg_b
+    delta = pos[b] - pos[a]
+    seg_len = np.linalg.norm(delta, axis=1)
+    u = delta / seg_len[:, None]
+    djv = jv[b] - jv[a]
+    seg_rows = np.einsum("sk,skv->sv", u, djv)
+    proj = djv - u[:, :, None] * seg_rows[:, None, :]
+    seg_hess = np.einsum("skv,skw->svw", djv, proj) / seg_len[:, None, None]
+    seg_hess += np.einsum("sk,skvw->svw", u, hess[b] - hess[a])
+    jl = routes.incidence @ seg_rows
+    cable_hess = np.einsum("ms,svw->mvw", routes.incidence, seg_hess)
+    return (
+        np.einsum("m,mvw->vw", t, cable_hess)
+        + jl.T @ (kc[:, None] * jl)
+        + pin.computeGeneralizedGravityDerivatives(model, data, q)
+    )
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_c0_joint_stiffness_equals_the_previous_computation(arm, seed):
+    """Same K_theta as the frame-by-frame path, to rounding (a few 1e-16 relative)."""
+    rng = np.random.default_rng(300 + seed)
+    q = rng.uniform(-0.6, 0.6, arm.nq)
+    t = rng.uniform(5.0, 80.0, arm.num_cables)
+    previous = previous_joint_stiffness(arm, q, t, EA / (L_DRIVE + arm.cable_lengths(q)))
+    k_theta = stiffness(arm, q, t).joint
+    assert np.linalg.norm(k_theta - previous) <= 1e-15 * np.linalg.norm(previous)
+
+
+def test_pretension_stiffens_cables_whose_ea_grows_with_tension():
+    """At fixed q and tensions, k_z grows with c: EA(T) = EA0 + c T."""
+    q = np.linspace(-0.3, 0.3, 8)
+    t = np.full(12, 100.0)
+    k_z = [stiffness(arm_with_c(c), q, t).k_z for c in (0.0, 5.0, 20.0)]
+    assert k_z[0] < k_z[1] < k_z[2]
+    assert k_z[1] / k_z[0] - 1.0 > 1e-3
+
+
+def test_inextensible_cables_are_rejected():
+    robot = cablekit.load_robot("cdpr6")
+    with pytest.raises(StiffnessError, match=r"cable '.*' is inextensible \(EA = inf\)"):
+        elastic_cables(robot)

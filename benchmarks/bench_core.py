@@ -467,9 +467,46 @@ def bench_cdpr6(quick: bool, notes: list[str]) -> list[Row]:
             chain_ok and t1_chain <= 110e-6,
         )
     )
+    # the same chain as a 1 kHz control loop sees it: the circle sampled every 1 ms
+    _, qk, vk, ak = seed_trajectory(step=1e-3)
+    qk, vk, ak = qk[:n], vk[:n], ak[:n]
+    loop = [inverse_dynamics(robot, qk[0], vk[0], ak[0], "catenary")]
+
+    def follow_1khz(k: int) -> None:
+        loop.append(inverse_dynamics(robot, qk[k], vk[k], ak[k], "catenary", start=loop[-1]))
+
+    def along_1khz() -> list[float]:
+        del loop[1:]
+        return _each(range(1, n), follow_1khz)
+
+    t1_loop = call_times(along_1khz, passes)
+    loop_ref = inverse_dynamics(robot, qk, vk, ak, "catenary")
+    loop_res = max(float(s.residual[0]) for s in loop)
+    loop_ok = all(bool(s.feasible[0]) for s in loop) and loop_res <= OURS_TOL
+    loop_diff = max(
+        float(np.max(np.abs(s.tensions[0] - loop_ref.tensions[k]) / loop_ref.tensions[k]))
+        for k, s in enumerate(loop)
+    )
+    iterations = np.bincount([int(s.iterations[0]) for s in loop[1:]])
+    rows.append(
+        Row(
+            "  ... start=, circle sampled at 1 kHz",
+            _us(t1_loop),
+            _e(loop_res),
+            "<= 110 us",
+            "",
+            "",
+            "",
+            "",
+            "",
+            loop_ok and t1_loop <= 110e-6,
+        )
+    )
     notes.append(
         f"one-pose calls: geometry + rnea of one pose costs a baseline {_us(setup_one)}; the "
-        f"start= chain's tensions differ from the batched solve by up to {_e(chain_diff)}"
+        f"start= chain's tensions differ from the batched solve by up to {_e(chain_diff)} "
+        f"(10 Hz circle), {_e(loop_diff)} (1 kHz; Newton iterations per call "
+        f"{dict(enumerate(iterations.tolist()))})"
     )
     return rows
 

@@ -36,6 +36,7 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
+from scipy.linalg.lapack import dgesv
 
 from cablekit.control.tension_distribution import TensionDistributor
 from cablekit.errors import ConfigurationError, TensionBoundsError
@@ -107,6 +108,9 @@ class InverseDynamicsResult(NamedTuple):
             world frame, force [N] then moment about the platform origin [N m]
             (``robot.wrench_matrix(q) @ tensions`` for straight cables); NaN
             for robots that are not platforms.
+        straight_tensions: ``(n, m)`` the straight-line model's tensions at
+            the same motion [N] (the start of the nonlinear solves; NaN where
+            no straight tensions balance the dynamics).
     """
 
     tensions: FloatArray
@@ -122,6 +126,7 @@ class InverseDynamicsResult(NamedTuple):
     model: str
     parameters: FloatArray
     platform_wrench: FloatArray
+    straight_tensions: FloatArray
 
 
 class _Cables:
@@ -210,23 +215,23 @@ class _PlatformCables:
     span_cable = None
 
     def __init__(
-        self, anchor: FloatArray, attach: FloatArray, skew: FloatArray, jt: FloatArray
+        self, anchor: FloatArray, attach: FloatArray, lever: FloatArray, jt: FloatArray
     ) -> None:
         self.anchor, self.attach = anchor, attach
-        self.skew = skew  # (n, m, 3, 3): [lever_i]x
+        self.lever = lever  # (n, m, 3): attachment minus platform origin
+        self._lx, self._ly, self._lz = lever[..., 0], lever[..., 1], lever[..., 2]
         self.jt = jt  # (n, nv, 6)
 
     @classmethod
     def of(cls, robot: CableRobot, qs: FloatArray) -> _PlatformCables:
         geo = robot._platform_geometry(qs, jacobian=True)
         assert geo.jacobian is not None
-        skew = (geo.lever @ _SKEW).reshape(geo.lever.shape + (3,))
         anchor = np.broadcast_to(geo.anchor, geo.attach.shape)
-        return cls(anchor, geo.attach, skew, geo.jacobian.transpose(0, 2, 1))
+        return cls(anchor, geo.attach, geo.lever, geo.jacobian.transpose(0, 2, 1))
 
     def take(self, idx: NDArray[np.int_]) -> _PlatformCables:
         """The samples ``idx``."""
-        return _PlatformCables(self.anchor[idx], self.attach[idx], self.skew[idx], self.jt[idx])
+        return _PlatformCables(self.anchor[idx], self.attach[idx], self.lever[idx], self.jt[idx])
 
     def span_parameters(self, p: FloatArray) -> FloatArray:
         """Every cable is one span."""
@@ -234,8 +239,14 @@ class _PlatformCables:
 
     def cartesian(self, force: FloatArray) -> FloatArray:
         """Per-cable wrenches ``(n, 6, m)`` of forces ``(n, m, 3)`` at the attachments."""
-        moment = (self.skew @ force[..., None])[..., 0]
-        return np.concatenate([force, moment], axis=2).transpose(0, 2, 1)
+        fx, fy, fz = force[..., 0], force[..., 1], force[..., 2]
+        lx, ly, lz = self._lx, self._ly, self._lz
+        out = np.empty(force.shape[:1] + (6,) + force.shape[1:2])
+        out[:, 0], out[:, 1], out[:, 2] = fx, fy, fz
+        out[:, 3] = ly * fz - lz * fy
+        out[:, 4] = lz * fx - lx * fz
+        out[:, 5] = lx * fy - ly * fx
+        return out
 
     def generalized(self, state: CableState) -> FloatArray:
         """J^T (sum of the cable wrenches): ``(n, nv)``."""
@@ -385,7 +396,8 @@ def inverse_dynamics(
     n, m = len(qs), robot.num_cables
     p_start = _start_parameters(start, n, m)
     if np.ndim(q) == 1 and robot.is_platform and m == robot.nv:
-        one = _one_pose(robot, model, qs[0], vs[0], acc[0], lo, hi, p_start, tol, max_iterations)
+        previous = start if isinstance(start, InverseDynamicsResult) else None
+        one = _one_pose(robot, model, qs[0], vs[0], acc[0], lo, hi, previous, tol, max_iterations)
         if one is not None:
             return one
     if n <= CHUNK:
@@ -428,7 +440,6 @@ def _solve(
     max_iterations: int,
 ) -> InverseDynamicsResult:
     """:func:`inverse_dynamics` of one batch of validated samples."""
-    n, m = len(qs), robot.num_cables
     tau = _rnea(robot, qs, vs, acc)
     cables = _Cables.of(robot, qs)
     scale = np.linalg.norm(tau, axis=1)
@@ -436,6 +447,31 @@ def _solve(
     unit = _STRAIGHT.state(cables.anchor, cables.attach, 1.0)
     Wg = cables.matrix(unit)
     t_lin, ok_lin, why_lin = _linear_solve(robot, Wg, tau, scale, lo, hi, unit.valid)
+    out = _solve_model(
+        robot, model, cables, tau, scale, t_lin, ok_lin, why_lin, unit, p_start, lo, hi, tol,
+        max_iterations,
+    )  # fmt: skip
+    return out._replace(straight_tensions=t_lin)
+
+
+def _solve_model(
+    robot: CableRobot,
+    model: CableModel,
+    cables: _Cables | _PlatformCables,
+    tau: FloatArray,
+    scale: FloatArray,
+    t_lin: FloatArray,
+    ok_lin: BoolArray,
+    why_lin: dict[int, str],
+    unit: CableState,
+    p_start: FloatArray | None,
+    lo: FloatArray,
+    hi: FloatArray,
+    tol: float,
+    max_iterations: int,
+) -> InverseDynamicsResult:
+    """The cable model's solution from the straight-line one (``t_lin``)."""
+    n, m = len(tau), robot.num_cables
     if model.linear and isinstance(model, Straight):
         per_span = model if cables.span_cable is None else model.for_spans(cables.span_cable)
         assert isinstance(per_span, Straight)
@@ -467,7 +503,7 @@ def _one_pose(
     a: FloatArray,
     lo: FloatArray,
     hi: FloatArray,
-    p_start: FloatArray | None,
+    start: InverseDynamicsResult | None,
     tol: float,
     max_iterations: int,
 ) -> InverseDynamicsResult | None:
@@ -481,14 +517,16 @@ def _one_pose(
     """
     tau = pin.rnea(robot.model, robot.data, q, v, a)
     A, B, lever, jt = robot._platform_pose(q)
+    # G[i] maps the force of cable i at its attachment to generalized forces:
+    # J^T [F; lever x F] = (J_v^T + J_w^T [lever]x) F
     skew = (lever @ _SKEW).reshape(-1, 3, 3)
+    G = jt[None, :, :3] + jt[None, :, 3:] @ skew  # (m, nv, 3)
     d = A - B
     length = np.sqrt(np.einsum("mk,mk->m", d, d))
     u = d / length[:, None]
-    Wg = jt @ np.vstack([u.T, np.einsum("mij,mj->im", skew, u)])
-    try:
-        t = np.linalg.solve(Wg, tau)
-    except np.linalg.LinAlgError:
+    Wg = np.einsum("mvk,mk->vm", G, u)
+    t, info = _solve_small(Wg, tau)
+    if info:
         return None
     norm = math.sqrt(float(tau @ tau)) or 1.0
     r = Wg @ t - tau
@@ -508,33 +546,38 @@ def _one_pose(
         floor = model.minimum_parameter(A, B)
         p = np.maximum(t, lo)
         p = np.maximum(p, np.maximum(2.5 * floor, 1e-3 * max(float(np.abs(p).max()), 1.0)))
-        if p_start is not None and (np.isfinite(p_start[0]) & (p_start[0] > 2.0 * floor)).all():
-            p = p_start[0].copy()
-        cap = np.array([1e4 * (norm + float(np.abs(t).max()))])
+        if start is not None and start.parameters.shape == (1, len(p)):
+            # the previous solution shifted by the change of the straight-line
+            # tensions: the sag correction changes much less than the tensions
+            guess = start.parameters[0] + (t - start.straight_tensions[0])
+            if (np.isfinite(guess) & (guess > 2.0 * floor)).all():
+                p = guess
+        cap = 1e4 * (norm + float(np.abs(t).max()))
         for iterations in range(max_iterations + 1):
             state = model.state(A, B, p)
             if not state.valid.all():
                 return None
             force = state.force
-            r = jt @ np.concatenate([force.sum(axis=0), np.einsum("mij,mj->i", skew, force)]) - tau
+            r = np.einsum("mvk,mk->v", G, force) - tau
             if math.sqrt(float(r @ r)) <= tol * norm:
                 break
             if iterations == max_iterations:
                 return None
-            df = state.dforce
-            J = jt @ np.vstack([df.T, np.einsum("mij,mj->im", skew, df)])
-            try:
-                step = np.linalg.solve(J, r)
-            except np.linalg.LinAlgError:
+            step, info = _solve_small(np.einsum("mvk,mk->vm", G, state.dforce), r)
+            if info:
                 return None
-            new, stop = _damped(p[None], -step[None], floor[None], cap)
-            if stop[0] or not np.isfinite(new).all():
+            new = p - step
+            if not (new > 2.0 * floor).all():
+                damped, stop = _damped(p[None], -step[None], floor[None], np.array([cap]))
+                if stop[0]:
+                    return None
+                new = damped[0]
+            if not np.abs(new).max() <= cap:
                 return None
-            p = new[0]
+            p = new
         tension, anchor_tension = state.tension, state.anchor_tension
-        if not (
-            ((tension >= lo) & (tension <= hi)) & ((anchor_tension >= lo) & (anchor_tension <= hi))
-        ).all():
+        inside = (tension >= lo) & (tension <= hi) & (anchor_tension >= lo) & (anchor_tension <= hi)
+        if not inside.all():
             return None
         horizontal, lengths, unstretched = state.horizontal, state.length, state.unstretched
     wrench = np.concatenate([force.sum(axis=0), np.einsum("mij,mj->i", skew, force)])
@@ -552,7 +595,14 @@ def _one_pose(
         model=model.name,
         parameters=np.array(p, dtype=float)[None],
         platform_wrench=wrench[None],
+        straight_tensions=t[None],
     )
+
+
+def _solve_small(M: FloatArray, b: FloatArray) -> tuple[FloatArray, int]:
+    """Solve M x = b for one small square system (LAPACK gesv); info != 0 if singular."""
+    _, _, x, info = dgesv(M, b)
+    return x, int(info)
 
 
 def _linear_solve(
@@ -578,13 +628,8 @@ def _linear_solve(
         t = np.full((n, m), np.nan)
         idx = np.flatnonzero(good)
         if idx.size:
-            # one LU solve per sample; exactly singular matrices are filtered
-            # first (np.linalg.solve would fail the whole stack on one)
-            regular = idx if n == 1 else idx[np.linalg.slogdet(Wg[idx])[0] != 0]
-            try:
-                t[regular] = np.linalg.solve(Wg[regular], tau[regular][..., None])[..., 0]
-            except np.linalg.LinAlgError:
-                regular = regular[:0]
+            sol, singular_rows = _newton_step(Wg[idx], -tau[idx])  # one LU solve per sample
+            t[idx] = np.where(singular_rows[:, None], np.nan, sol)
             res = np.linalg.norm(np.einsum("nvm,nm->nv", Wg[idx], t[idx]) - tau[idx], axis=1)
             singular = idx[~(res <= LINEAR_TOL * scale[idx])]
             t[singular] = np.nan
@@ -598,12 +643,12 @@ def _linear_solve(
     idx = np.flatnonzero(good)
     if idx.size:
         dist = TensionDistributor(m, lo, hi, cable_names=robot.cable_names)
-        sol = dist.solve(Wg[idx], tau[idx])
-        t[idx] = sol.tensions
-        feasible[idx] = sol.feasible
-        for j in np.flatnonzero(~sol.feasible):
-            reasons[int(idx[j])] = sol.reason[j]
-            if not np.isfinite(sol.residual[j]) or sol.residual[j] > LINEAR_TOL:
+        qp = dist.solve(Wg[idx], tau[idx])
+        t[idx] = qp.tensions
+        feasible[idx] = qp.feasible
+        for j in np.flatnonzero(~qp.feasible):
+            reasons[int(idx[j])] = qp.reason[j]
+            if not np.isfinite(qp.residual[j]) or qp.residual[j] > LINEAR_TOL:
                 t[idx[j]] = np.nan
     return t, feasible, reasons
 
@@ -708,6 +753,7 @@ def _finish(
         model=model.name,
         parameters=p,
         platform_wrench=cables.platform_wrench(state),
+        straight_tensions=np.full(p.shape, np.nan),
     )
 
 
@@ -833,20 +879,17 @@ def _newton_step(J: FloatArray, r: FloatArray) -> tuple[FloatArray, BoolArray]:
     """-J^-1 r per sample ``(n, k)`` and which samples are singular (no step)."""
     n = len(r)
     singular = np.zeros(n, dtype=bool)
-    if n > 1:
-        # np.linalg.solve fails the whole stack on one exactly singular matrix
-        singular = np.linalg.slogdet(J)[0] == 0
-    step = np.zeros_like(r)
-    regular = ~singular
     try:
-        if singular.any():
+        step = -np.linalg.solve(J, r[..., None])[..., 0]
+    except np.linalg.LinAlgError:
+        # one exactly singular matrix fails the whole stack: solve the others
+        step = np.zeros_like(r)
+        singular = np.linalg.slogdet(J)[0] == 0 if n > 1 else np.ones(1, dtype=bool)
+        regular = ~singular
+        if regular.any():
             step[regular] = -np.linalg.solve(J[regular], r[regular][..., None])[..., 0]
-        else:
-            step = np.asarray(-np.linalg.solve(J, r[..., None])[..., 0], dtype=np.float64)
-    except np.linalg.LinAlgError:  # one sample, exactly singular
-        singular[:] = True
     singular |= ~np.isfinite(step).all(axis=1)
-    return step, singular
+    return np.asarray(step, dtype=np.float64), singular
 
 
 class _States:

@@ -48,8 +48,8 @@ arrays (cables x samples) and returns analytic derivatives.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
-from typing import TYPE_CHECKING, NamedTuple
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING, NamedTuple, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -73,6 +73,7 @@ __all__ = [
 ]
 
 FloatArray = NDArray[np.float64]
+_Num = TypeVar("_Num", float, FloatArray)
 BoolArray = NDArray[np.bool_]
 
 #: lambda = w c / (2 p) above which a cable is slack (exponentially long) [-].
@@ -815,6 +816,84 @@ def catenary_shape(
     return B[..., None, :] + x[..., None] * e[..., None, :] + z[..., None] * np.array([0, 0, 1.0])
 
 
+#: Up to this many cables a state is computed with Python floats (faster than numpy there).
+SMALL = 16
+
+
+def _inelastic_kernel(
+    dx: _Num,
+    dy: _Num,
+    rise: _Num,
+    p: _Num,
+    w: _Num,
+    sqrt: Callable[[_Num], _Num],
+    sinh: Callable[[_Num], _Num],
+) -> tuple[_Num, ...]:
+    """Inelastic catenary of chord tension p, anchor above the attachment (rise > 0).
+
+    The formulas of :func:`_inelastic` and :func:`_inelastic_tangent` along p
+    (dlam = -lam/p, dH = H/p, dK = -K coth(lam) dlam), written once for
+    numpy arrays (``np.sqrt``, ``np.sinh``) and for floats (``math``).
+
+    Returns:
+        (u_x, u_y, H, V_A, T_A, V_B, T_B, L, dV_A, dT_A, dV_B, dT_B), u the
+        chord's horizontal direction over the chord length [-], forces [N],
+        L [m], derivatives along p [-].
+    """
+    span2 = dx * dx + dy * dy
+    chord = sqrt(span2 + rise * rise)
+    lam = 0.5 * w * chord / p
+    sh = sinh(lam)
+    ch = sqrt(1.0 + sh * sh)
+    inv_p = 1.0 / p
+    H = p * sqrt(span2) / chord
+    K = 0.5 * w * rise / sh
+    S = sqrt(H * H + K * K)
+    hs, hc = H * sh, H * ch
+    va = K * ch + S * sh
+    ta = S * ch + K * sh
+    vb = (K - hs) * (K + hs) / va
+    tb = (K * K + hc * hc) / ta
+    dlam = -lam * inv_p
+    dH = H * inv_p
+    dK = -K * ch / sh * dlam
+    dS = (H * dH + K * dK) / S
+    dva = dK * ch + dS * sh + ta * dlam
+    dta = dS * ch + dK * sh + va * dlam
+    dvb = (2.0 * (K * dK - hs * (sh * dH + hc * dlam)) - vb * dva) / va
+    dtb = (2.0 * (K * dK + hc * (ch * dH + hs * dlam)) - tb * dta) / ta
+    return dx / chord, dy / chord, H, va, ta, vb, tb, 2.0 * S * sh / w, dva, dta, dvb, dtb
+
+
+def _kernel_state(
+    shape: tuple[int, ...], p: FloatArray, columns: tuple[FloatArray, ...]
+) -> CableState:
+    """The :class:`CableState` of :func:`_inelastic_kernel`'s columns, ``shape`` = (..., m, 3)."""
+    ux, uy, H, va, ta, vb, tb, length, dva, dta, dvb, dtb = columns
+    force = np.empty(shape)
+    dforce = np.empty(shape)
+    dforce[..., 0], dforce[..., 1], dforce[..., 2] = ux, uy, dvb
+    force[..., 0], force[..., 1], force[..., 2] = p * ux, p * uy, vb
+    anchor_force = -force
+    anchor_force[..., 2] = -va
+    danchor = -dforce
+    danchor[..., 2] = -dva
+    return CableState(
+        force=force,
+        dforce=dforce,
+        anchor_force=anchor_force,
+        danchor_force=danchor,
+        tension=tb,
+        anchor_tension=ta,
+        horizontal=H,
+        length=length,
+        unstretched=length,
+        dtension=dtb,
+        danchor_tension=dta,
+        valid=np.ones(p.shape, dtype=bool),
+    )
+
+
 class Catenary(CableModel):
     """Heavy-cable model: each cable hangs as a (possibly elastic) catenary.
 
@@ -888,7 +967,35 @@ class Catenary(CableModel):
         ``valid = False`` and NaN. Derivatives are with respect to p.
         """
         d = np.subtract(anchor, attach, dtype=float)
+        pa = np.asarray(parameter, dtype=float)
+        if self._elastic or pa.shape != d.shape[:-1]:
+            return self._general_state(d, pa, self.unit_weight)
+        # entry by entry: the few-operation path where it applies, so that an
+        # entry's bits never depend on the other entries of its batch
         w = self.unit_weight
+        if d.ndim == 2 and pa.size <= SMALL:
+            one = self._inelastic_floats(d, pa, w)  # one pose, unbatched
+            if one is not None:
+                return one
+        if w.shape != pa.shape:
+            w = np.broadcast_to(w, pa.shape)
+        fast = self._fast_entries(d, pa, w)
+        if fast.all():
+            return self._inelastic_state(d, pa, w)
+        if not fast.any():
+            return self._general_state(d, pa, w)
+        one = self._inelastic_state(d[fast], pa[fast], w[fast])
+        other = self._general_state(d[~fast], pa[~fast], w[~fast])
+        merged = []
+        for a, b in zip(one, other):
+            out = np.empty(pa.shape + a.shape[1:], dtype=a.dtype)
+            out[fast], out[~fast] = a, b
+            merged.append(out)
+        return CableState._make(merged)
+
+    def _general_state(self, d: FloatArray, p: FloatArray, w: FloatArray) -> CableState:
+        """:meth:`state` for any entries (``w`` broadcast with ``p``)."""
+        parameter = p
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             dxy = d[..., :2]
             span = np.hypot(d[..., 0], d[..., 1])
@@ -967,6 +1074,40 @@ class Catenary(CableModel):
             danchor_tension=dta,
             valid=valid,
         )
+
+    @staticmethod
+    def _fast_entries(d: FloatArray, p: FloatArray, w: FloatArray) -> BoolArray:
+        """Entries that are proper inelastic catenaries (0 < lambda < 300, anchor above)."""
+        # lambda = w c / 2p < SLACK_LAMBDA and p finite (then lambda > 0), without dividing
+        chord = np.sqrt(np.einsum("...k,...k->...", d, d))
+        return np.asarray((p > (0.5 / SLACK_LAMBDA) * w * chord) & (p < np.inf) & (d[..., 2] > 0))
+
+    def _inelastic_state(self, d: FloatArray, p: FloatArray, w: FloatArray) -> CableState:
+        """:meth:`state` of entries that are all :meth:`_fast_entries`, with few operations.
+
+        The formulas are :func:`_inelastic_kernel`'s, on numpy arrays.
+        """
+        columns = _inelastic_kernel(d[..., 0], d[..., 1], d[..., 2], p, w, np.sqrt, np.sinh)
+        return _kernel_state(d.shape, p, columns)
+
+    def _inelastic_floats(self, d: FloatArray, p: FloatArray, w: FloatArray) -> CableState | None:
+        """:meth:`state` of one unbatched pose's few cables, on Python floats.
+
+        numpy's per-call overhead dominates for a handful of cables (a control
+        loop's call); the kernel is the same (:func:`_inelastic_kernel`). None
+        when some cable is not a proper inelastic catenary (the general path
+        then runs).
+        """
+        ws = w.tolist() if w.size == p.size else [float(w)] * p.size
+        rows = []
+        for (dx, dy, rise), pi, wi in zip(d.tolist(), p.tolist(), ws):
+            if not (
+                rise > 0 and math.inf > pi > (0.5 / SLACK_LAMBDA) * wi * math.hypot(dx, dy, rise)
+            ):
+                return None
+            rows.append(_inelastic_kernel(dx, dy, rise, pi, wi, math.sqrt, math.sinh))
+        table = np.array(rows)
+        return _kernel_state(d.shape, p, tuple(table.T))
 
     def minimum_parameter(self, anchor: ArrayLike, attach: ArrayLike) -> FloatArray:
         """Chord tension below which the catenary is slack (w c / 2p >= 300): w c / 600 [N]."""

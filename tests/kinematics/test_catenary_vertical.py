@@ -232,3 +232,42 @@ def test_model_from_spec_cables():
     assert model.names == ["left", "right"] and not Catenary.multi_span
     np.testing.assert_array_equal(model.unit_weight, [W, 0.1])
     np.testing.assert_array_equal(model.ea, [2e5, math.inf])
+
+
+def test_fast_inelastic_path_equals_the_general_one():
+    """Catenary.state's few-operation path for proper inelastic cables: same numbers."""
+    import cablekit
+    from cablekit.kinematics.cables import Catenary
+
+    robot = cablekit.load_robot("cdpr6")
+    rng = np.random.default_rng(11)
+    q = np.tile(robot.neutral(), (20, 1))
+    q[:, :3] += rng.normal(0, [30, 30, 20], (20, 3))
+    geo = robot.platform_geometry(q)
+    anchor = np.broadcast_to(geo.anchor, geo.attach.shape)
+    p = rng.uniform(500.0, 5e4, (20, 6))
+    model = Catenary.from_cables(robot.cables)
+    w = np.broadcast_to(model.unit_weight, p.shape)
+    d = anchor - geo.attach
+    assert model._fast_entries(d, p, w).all()
+    general = model._general_state(d, p, w)
+    for rows in (
+        [model._inelastic_state(d[k], p[k], w[k]) for k in range(3)],
+        [model._inelastic_floats(d[k], p[k], w[k]) for k in range(3)],
+    ):
+        for k, fast in enumerate(rows):
+            for field in fast._fields:
+                np.testing.assert_allclose(
+                    getattr(fast, field), getattr(general, field)[k], rtol=1e-13, atol=1e-9
+                )
+    # slack or upside-down cables are not for the fast path
+    assert not model._fast_entries(d, np.full((20, 6), 1e-3), w).any()
+    assert not model._fast_entries(-d, p, w).any()
+    # a batch mixing both: every entry equals the entry computed alone, bit for bit
+    p_mixed = p.copy()
+    p_mixed[::3, 2] = 1e-3  # slack: the general path
+    batch = model.state(anchor, geo.attach, p_mixed)
+    for k in range(20):
+        alone = model.state(anchor[k : k + 1], geo.attach[k : k + 1], p_mixed[k : k + 1])
+        for field in batch._fields:
+            np.testing.assert_array_equal(getattr(batch, field)[k], getattr(alone, field)[0])

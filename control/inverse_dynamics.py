@@ -157,7 +157,7 @@ class _Cables:
         """The geometry of ``qs`` ``(n, nq)``: the platform form where it applies."""
         if robot.is_platform:
             return _PlatformCables.of(robot, qs)
-        span = robot._span_geometry(qs, True, False)
+        span = robot.span_geometry(qs)
         assert span.j_attach is not None and span.j_anchor is not None
         return _Cables(
             span.anchor,
@@ -224,7 +224,7 @@ class _PlatformCables:
 
     @classmethod
     def of(cls, robot: CableRobot, qs: FloatArray) -> _PlatformCables:
-        geo = robot._platform_geometry(qs, jacobian=True)
+        geo = robot.platform_geometry(qs)
         assert geo.jacobian is not None
         anchor = np.broadcast_to(geo.anchor, geo.attach.shape)
         return cls(anchor, geo.attach, geo.lever, geo.jacobian.transpose(0, 2, 1))
@@ -516,15 +516,13 @@ def _one_pose(
     convergence), so that the reasons come from one place.
     """
     tau = pin.rnea(robot.model, robot.data, q, v, a)
-    A, B, lever, jt = robot._platform_pose(q)
-    # G[i] maps the force of cable i at its attachment to generalized forces:
-    # J^T [F; lever x F] = (J_v^T + J_w^T [lever]x) F
-    skew = (lever @ _SKEW).reshape(-1, 3, 3)
-    G = jt[None, :, :3] + jt[None, :, 3:] @ skew  # (m, nv, 3)
+    A, B, lever, jt = robot.platform_pose(q)
+    skew = (lever @ _SKEW).reshape(-1, 3, 3)  # [lever_i]x
     d = A - B
     length = np.sqrt(np.einsum("mk,mk->m", d, d))
     u = d / length[:, None]
-    Wg = np.einsum("mvk,mk->vm", G, u)
+    Wc = np.vstack([u.T, np.einsum("mij,mj->im", skew, u)])  # the wrench matrix
+    Wg = jt @ Wc
     t, info = _solve_small(Wg, tau)
     if info:
         return None
@@ -540,9 +538,13 @@ def _one_pose(
         tension, anchor_tension = t, t
         lengths, unstretched = length, model.unstretched(length, t)
         p, iterations = t, 0
+        wrench = Wc @ t
     else:
         if model.linear:
             return None
+        # G[i] maps the force of cable i at its attachment to generalized forces:
+        # J^T [F; lever x F] = (J_v^T + J_w^T [lever]x) F
+        G = jt[None, :, :3] + jt[None, :, 3:] @ skew  # (m, nv, 3)
         floor = model.minimum_parameter(A, B)
         p = np.maximum(t, lo)
         p = np.maximum(p, np.maximum(2.5 * floor, 1e-3 * max(float(np.abs(p).max()), 1.0)))
@@ -580,7 +582,7 @@ def _one_pose(
         if not inside.all():
             return None
         horizontal, lengths, unstretched = state.horizontal, state.length, state.unstretched
-    wrench = np.concatenate([force.sum(axis=0), np.einsum("mij,mj->i", skew, force)])
+        wrench = np.concatenate([force.sum(axis=0), np.einsum("mij,mj->i", skew, force)])
     return InverseDynamicsResult(
         tensions=tension[None],
         anchor_tensions=anchor_tension[None],

@@ -645,16 +645,24 @@ class CableRobot:
         origin = placement[:, :3, 3]
         return PlatformGeometry(anchors, origin[:, None, :] + lever, lever, origin, jac)
 
-    def _platform_pose(
-        self, q: FloatArray
-    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-        """Anchors ``(m, 3)``, attachments, lever arms and J^T ``(nv, 6)`` at one valid q.
+    def platform_pose(self, q: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """Anchors, attachments and lever arms ``(m, 3)`` [m] and J^T ``(nv, 6)`` at one q.
 
-        :meth:`_platform_geometry` for one configuration without the batch
-        axis (what a control loop calls every cycle).
+        :meth:`platform_geometry` of one configuration ``(nq,)`` without the
+        batch axis, with the platform Jacobian transposed: what a control
+        loop needs every cycle, at a fraction of the batched call's overhead.
+
+        Raises:
+            ConfigurationError: Not a platform robot, or q not one finite configuration.
         """
+        qs, batched = self.check_configuration(q)
+        if batched:
+            raise ConfigurationError(
+                f"{self.name}: platform_pose takes one configuration ({self.nq},); use "
+                "platform_geometry for a batch"
+            )
         if self._platform_data is None:
-            self._platform_geometry(q[None], jacobian=False)
+            self._platform_geometry(qs, jacobian=False)
         assert self._platform_data is not None
         joint, anchors, offsets_t = self._platform_data
         model, data = self.model, self.data

@@ -124,3 +124,15 @@ def test_hessians_refuse_multi_dof_joints():
         robot.span_geometry(pin.neutral(model), hessians=True)
     geo = robot.span_geometry(pin.neutral(model))
     assert geo.j_attach.shape == (1, 1, 3, 6)
+
+
+def test_platform_pose_is_one_row_of_platform_geometry(cdpr):
+    q = np.array([10.0, -20.0, 140.0, 0.3, -0.2, 2.5])
+    anchor, attach, lever, jt = cdpr.platform_pose(q)
+    geo = cdpr.platform_geometry(q[None])
+    np.testing.assert_array_equal(anchor, geo.anchor)
+    np.testing.assert_allclose(attach, geo.attach[0], rtol=1e-15)
+    np.testing.assert_allclose(lever, geo.lever[0], rtol=1e-15)
+    np.testing.assert_array_equal(jt, geo.jacobian[0].T)
+    with pytest.raises(ConfigurationError, match="one configuration"):
+        cdpr.platform_pose(q[None])

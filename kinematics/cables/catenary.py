@@ -968,6 +968,7 @@ class Catenary(CableModel):
                 )
         self._inv_ea = _inverse_ea(self.ea)
         self._elastic = bool(np.isfinite(self.ea).any())
+        self._floor_factor = (0.5 / SLACK_LAMBDA) * self.unit_weight
 
     @classmethod
     def from_cables(cls, cables: Sequence[Cable]) -> Catenary:
@@ -1111,15 +1112,35 @@ class Catenary(CableModel):
                 rise > 0 and math.inf > pi > (0.5 / SLACK_LAMBDA) * wi * math.hypot(dx, dy, rise)
             ):
                 return None
-            rows.append(_inelastic_kernel(dx, dy, rise, pi, wi, math.sqrt, math.sinh))
+            ux, uy, H, va, ta, vb, tb, length, dva, dta, dvb, dtb = _inelastic_kernel(
+                dx, dy, rise, pi, wi, math.sqrt, math.sinh
+            )
+            fx, fy = pi * ux, pi * uy
+            # the CableState's columns, in the order of the views taken below
+            rows.append(
+                (fx, fy, vb, ux, uy, dvb, -fx, -fy, -va, -ux, -uy, -dva,
+                 tb, ta, H, length, dtb, dta)
+            )  # fmt: skip
         table = np.array(rows)
-        return _kernel_state(d.shape, p, tuple(table.T))
+        return CableState(
+            force=table[:, 0:3],
+            dforce=table[:, 3:6],
+            anchor_force=table[:, 6:9],
+            danchor_force=table[:, 9:12],
+            tension=table[:, 12],
+            anchor_tension=table[:, 13],
+            horizontal=table[:, 14],
+            length=table[:, 15],
+            unstretched=table[:, 15],
+            dtension=table[:, 16],
+            danchor_tension=table[:, 17],
+            valid=np.ones(len(rows), dtype=bool),
+        )
 
     def minimum_parameter(self, anchor: ArrayLike, attach: ArrayLike) -> FloatArray:
         """Chord tension below which the catenary is slack (w c / 2p >= 300): w c / 600 [N]."""
         d = np.subtract(anchor, attach, dtype=float)
-        chord = np.sqrt(np.einsum("...k,...k->...", d, d))
-        return np.asarray(0.5 * self.unit_weight * chord / SLACK_LAMBDA)
+        return np.asarray(self._floor_factor * np.sqrt(np.einsum("...k,...k->...", d, d)))
 
     def profile(
         self, anchor: ArrayLike, attach: ArrayLike, parameter: ArrayLike

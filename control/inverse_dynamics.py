@@ -1184,9 +1184,16 @@ def _sequential_qp(
         active[io[slack]] = False
     for k in np.flatnonzero(~converged):
         if int(k) not in reasons:
+            slack = int(np.argmin(t_lin[k])) if np.isfinite(t_lin[k]).all() else -1
+            near = (
+                f"; cable {robot.cable_names[slack]!r} is at {t_lin[k, slack]:.3g} N in the "
+                "straight-line solution: a heavy cable cannot go slack, raise its t_min"
+                if slack >= 0 and t_lin[k, slack] <= lo[slack] + 1e-6 * max(1.0, abs(lo[slack]))
+                else ""
+            )
             reasons[int(k)] = (
                 f"sequential QPs did not converge in {iterations[k]} iterations "
-                f"(last step {last_step[k]:.3g} N)"
+                f"(last step {last_step[k]:.3g} N){near}"
             )
     return _converged_result(
         robot, model, cables, tau, scale, p, converged, reasons, iterations, lo, hi

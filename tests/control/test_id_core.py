@@ -402,3 +402,45 @@ def test_chunks_do_not_change_the_answers(cogiro, monkeypatch):
     for field in ("tensions", "anchor_tensions", "residual", "feasible", "parameters"):
         np.testing.assert_array_equal(getattr(whole, field), getattr(chunked, field))
     assert whole.reason == chunked.reason and whole.feasible.any() and not whole.feasible.all()
+
+
+@pytest.mark.parametrize("ea", [math.inf, 2e5])
+def test_cogiro8_catenary_with_default_bounds_never_raises(cogiro, ea):
+    """Finding 4: default bounds (0 ... inf) let OSQPException and CatenaryError escape."""
+    cables = [
+        cablekit.Cable(c.name, c.route, unit_weight=c.unit_weight, ea=ea) for c in cogiro.cables
+    ]
+    robot = cablekit.CableRobot.from_urdf(cogiro.urdf_path, cables, gravity=cogiro.gravity)
+    rng = np.random.default_rng(6)
+    q = np.zeros((200, 6))
+    q[:, 0] = rng.uniform(-7, 7, 200)
+    q[:, 1] = rng.uniform(-5.5, 5.5, 200)
+    q[:, 2] = rng.uniform(0.2, 5, 200)
+    sol = inverse_dynamics(robot, q, 0, 0, "catenary")
+    assert 100 < sol.feasible.sum() < 200
+    for k in np.flatnonzero(~sol.feasible):
+        assert "cable '" in sol.reason[k] or "converge" in sol.reason[k], sol.reason[k]
+        assert np.isnan(sol.tensions[k]).all() or "tension" in sol.reason[k]
+    ok = sol.feasible
+    assert (sol.residual[ok] <= 1e-9).all() and (sol.tensions[ok] >= 0).all()
+
+
+def test_results_unchanged_from_before_the_core(cdpr, cogiro):
+    """cdpr6 and cogiro8 tensions equal the previous implementation's to 1e-12 relative."""
+    import json
+    import pathlib
+    import sys
+
+    sys.path.insert(0, str(pathlib.Path(__file__).parent))
+    from test_inverse_dynamics import cogiro_circle, seed_circle
+
+    ref = json.loads((pathlib.Path(__file__).parent / "reference_id.json").read_text())
+    for tag, robot, (q, v, a) in (("cdpr", cdpr, seed_circle()), ("cog", cogiro, cogiro_circle())):
+        for model in ("straight", "catenary"):
+            sol = inverse_dynamics(robot, q, v, a, model)
+            for field in ("tensions", "anchor_tensions"):
+                for k, expected in ref[f"{tag}_{model}_{field}"].items():
+                    got = getattr(sol, field)[int(k)]
+                    np.testing.assert_allclose(
+                        got, expected, rtol=1e-12, err_msg=f"{tag} {model} {k}"
+                    )

@@ -1184,11 +1184,12 @@ def _sequential_qp(
         active[io[slack]] = False
     for k in np.flatnonzero(~converged):
         if int(k) not in reasons:
-            slack = int(np.argmin(t_lin[k])) if np.isfinite(t_lin[k]).all() else -1
+            low = int(np.argmin(t_lin[k])) if np.isfinite(t_lin[k]).all() else -1
+            bound = float(lo[low]) if low >= 0 else 0.0
             near = (
-                f"; cable {robot.cable_names[slack]!r} is at {t_lin[k, slack]:.3g} N in the "
+                f"; cable {robot.cable_names[low]!r} is at {t_lin[k, low]:.3g} N in the "
                 "straight-line solution: a heavy cable cannot go slack, raise its t_min"
-                if slack >= 0 and t_lin[k, slack] <= lo[slack] + 1e-6 * max(1.0, abs(lo[slack]))
+                if low >= 0 and t_lin[k, low] <= bound + 1e-6 * max(1.0, abs(bound))
                 else ""
             )
             reasons[int(k)] = (

@@ -310,6 +310,16 @@ def _check_inputs(
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     qs, _ = robot.check_configuration(q)
     n = len(qs)
+    nv = robot.nv
+    if (
+        n == 1
+        and type(v) is np.ndarray
+        and type(a) is np.ndarray
+        and v.shape == a.shape == (nv,)
+        and v.dtype == a.dtype == np.float64
+        and math.isfinite(float(v.sum() + a.sum()))
+    ):
+        return qs, v.reshape(1, nv), a.reshape(1, nv)  # one pose, as a control loop passes it
     out = []
     for x, what in ((v, "v"), (a, "a")):
         if np.ndim(x) == 0:  # a scalar (0 at rest) for every joint and sample

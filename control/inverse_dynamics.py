@@ -38,6 +38,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 from scipy.linalg.lapack import dgesv
 
+from cablekit.control.cable_forces import CableForces, cable_forces, cable_sums, end_values
 from cablekit.control.tension_distribution import TensionDistributor
 from cablekit.errors import ConfigurationError, TensionBoundsError
 from cablekit.kinematics.cables import (
@@ -127,138 +128,6 @@ class InverseDynamicsResult(NamedTuple):
     parameters: FloatArray
     platform_wrench: FloatArray
     straight_tensions: FloatArray
-
-
-class _Cables:
-    """Cable geometry of a batch of a routed robot, as the solvers need it.
-
-    ``jt_attach`` ``(n, S, nv, 3)`` maps a span's force at its far end to
-    generalized forces (the transposed point Jacobian), ``jt_anchor`` the
-    force at its winch-side end. ``span_cable`` maps spans to cables (None
-    when every cable is one span).
-    """
-
-    def __init__(
-        self,
-        anchor: FloatArray,
-        attach: FloatArray,
-        jt_attach: FloatArray,
-        jt_anchor: FloatArray,
-        span_cable: NDArray[np.int_] | None,
-        num_cables: int,
-    ) -> None:
-        self.anchor, self.attach = anchor, attach
-        self.jt_attach, self.jt_anchor = jt_attach, jt_anchor
-        self.span_cable = span_cable
-        self.num_cables = num_cables
-
-    @staticmethod
-    def of(robot: CableRobot, qs: FloatArray) -> _Cables | _PlatformCables:
-        """The geometry of ``qs`` ``(n, nq)``: the platform form where it applies."""
-        if robot.is_platform:
-            return _PlatformCables.of(robot, qs)
-        span = robot.span_geometry(qs)
-        assert span.j_attach is not None and span.j_anchor is not None
-        return _Cables(
-            span.anchor,
-            span.attach,
-            span.j_attach.transpose(0, 1, 3, 2),
-            span.j_anchor.transpose(0, 1, 3, 2),
-            None if robot.single_span else span.cable,
-            robot.num_cables,
-        )
-
-    def take(self, idx: NDArray[np.int_]) -> _Cables:
-        """The samples ``idx``."""
-        return _Cables(
-            self.anchor[idx],
-            self.attach[idx],
-            self.jt_attach[idx],
-            self.jt_anchor[idx],
-            self.span_cable,
-            self.num_cables,
-        )
-
-    def span_parameters(self, p: FloatArray) -> FloatArray:
-        """Per-cable parameters ``(n, m)`` spread to the spans ``(n, S)``."""
-        return p if self.span_cable is None else p[:, self.span_cable]
-
-    def generalized(self, state: CableState) -> FloatArray:
-        """sum_s J_Bs^T F_s + J_As^T F_As: ``(n, nv)``."""
-        return np.asarray(
-            np.einsum("nsvk,nsk->nv", self.jt_attach, state.force)
-            + np.einsum("nsvk,nsk->nv", self.jt_anchor, state.anchor_force)
-        )
-
-    def matrix(self, state: CableState) -> FloatArray:
-        """d(generalized cable forces)/d(parameters): ``(n, nv, m)``."""
-        out = np.einsum("nsvk,nsk->nvs", self.jt_attach, state.dforce) + np.einsum(
-            "nsvk,nsk->nvs", self.jt_anchor, state.danchor_force
-        )
-        if self.span_cable is not None:
-            out = out @ _incidence(self.span_cable, self.num_cables).T
-        return np.asarray(out)
-
-    def platform_wrench(self, state: CableState) -> FloatArray:
-        """NaN ``(n, 6)``: a routed robot has no platform."""
-        return np.full((len(self.attach), 6), np.nan)
-
-
-class _PlatformCables:
-    """Cable geometry of a batch of a platform robot.
-
-    Generalized forces of attachment forces F_i are ``J^T [sum F_i;
-    sum lever_i x F_i]`` with J the platform Jacobian ``(n, 6, nv)``; anchors
-    are fixed, so their forces do no work.
-    """
-
-    span_cable = None
-
-    def __init__(
-        self, anchor: FloatArray, attach: FloatArray, lever: FloatArray, jt: FloatArray
-    ) -> None:
-        self.anchor, self.attach = anchor, attach
-        self.lever = lever  # (n, m, 3): attachment minus platform origin
-        self._lx, self._ly, self._lz = lever[..., 0], lever[..., 1], lever[..., 2]
-        self.jt = jt  # (n, nv, 6)
-
-    @classmethod
-    def of(cls, robot: CableRobot, qs: FloatArray) -> _PlatformCables:
-        geo = robot.platform_geometry(qs)
-        assert geo.jacobian is not None
-        anchor = np.broadcast_to(geo.anchor, geo.attach.shape)
-        return cls(anchor, geo.attach, geo.lever, geo.jacobian.transpose(0, 2, 1))
-
-    def take(self, idx: NDArray[np.int_]) -> _PlatformCables:
-        """The samples ``idx``."""
-        return _PlatformCables(self.anchor[idx], self.attach[idx], self.lever[idx], self.jt[idx])
-
-    def span_parameters(self, p: FloatArray) -> FloatArray:
-        """Every cable is one span."""
-        return p
-
-    def cartesian(self, force: FloatArray) -> FloatArray:
-        """Per-cable wrenches ``(n, 6, m)`` of forces ``(n, m, 3)`` at the attachments."""
-        fx, fy, fz = force[..., 0], force[..., 1], force[..., 2]
-        lx, ly, lz = self._lx, self._ly, self._lz
-        out = np.empty(force.shape[:1] + (6,) + force.shape[1:2])
-        out[:, 0], out[:, 1], out[:, 2] = fx, fy, fz
-        out[:, 3] = ly * fz - lz * fy
-        out[:, 4] = lz * fx - lx * fz
-        out[:, 5] = lx * fy - ly * fx
-        return out
-
-    def generalized(self, state: CableState) -> FloatArray:
-        """J^T (sum of the cable wrenches): ``(n, nv)``."""
-        return np.asarray((self.jt @ self.platform_wrench(state)[..., None])[..., 0])
-
-    def matrix(self, state: CableState) -> FloatArray:
-        """d(generalized cable forces)/d(parameters): ``(n, nv, m)``."""
-        return np.asarray(self.jt @ self.cartesian(state.dforce))
-
-    def platform_wrench(self, state: CableState) -> FloatArray:
-        """Wrench of the cables on the platform ``(n, 6)``, about its origin."""
-        return np.asarray(self.cartesian(state.force).sum(axis=2))
 
 
 def _resolve_model(robot: CableRobot, name: str | CableModelKind | CableModel) -> CableModel:
@@ -451,7 +320,7 @@ def _solve(
 ) -> InverseDynamicsResult:
     """:func:`inverse_dynamics` of one batch of validated samples."""
     tau = _rnea(robot, qs, vs, acc)
-    cables = _Cables.of(robot, qs)
+    cables = cable_forces(robot, qs)
     scale = np.linalg.norm(tau, axis=1)
     scale = np.where(scale > 0, scale, 1.0)
     unit = _STRAIGHT.state(cables.anchor, cables.attach, 1.0)
@@ -467,7 +336,7 @@ def _solve(
 def _solve_model(
     robot: CableRobot,
     model: CableModel,
-    cables: _Cables | _PlatformCables,
+    cables: CableForces,
     tau: FloatArray,
     scale: FloatArray,
     t_lin: FloatArray,
@@ -726,7 +595,7 @@ def _bound_reason(
 def _finish(
     robot: CableRobot,
     model: CableModel,
-    cables: _Cables | _PlatformCables,
+    cables: CableForces,
     tau: FloatArray,
     scale: FloatArray,
     p: FloatArray,
@@ -745,8 +614,8 @@ def _finish(
         res = cables.generalized(state) - tau
         residual = np.where(solved, np.linalg.norm(res, axis=1) / scale, np.nan)
     tension, anchor_tension = (
-        _per_cable(cables, state.tension, first=False),
-        _per_cable(cables, state.anchor_tension, first=True),
+        end_values(cables, state.tension, first=False),
+        end_values(cables, state.anchor_tension, first=True),
     )
     reason = [""] * len(p)
     for k, why in reasons.items():
@@ -754,9 +623,9 @@ def _finish(
     return InverseDynamicsResult(
         tensions=tension,
         anchor_tensions=anchor_tension,
-        horizontal=_per_cable(cables, state.horizontal, first=False),
-        lengths=_sum_spans(cables, state.length),
-        unstretched=_sum_spans(cables, state.unstretched),
+        horizontal=end_values(cables, state.horizontal, first=False),
+        lengths=cable_sums(cables, state.length),
+        unstretched=cable_sums(cables, state.unstretched),
         feasible=feasible & solved,
         reason=reason,
         residual=residual,
@@ -769,31 +638,9 @@ def _finish(
     )
 
 
-def _per_cable(cables: _Cables | _PlatformCables, values: FloatArray, first: bool) -> FloatArray:
-    """Per-span values ``(n, S)`` at each cable's winch span (first) or far span (last)."""
-    if cables.span_cable is None:
-        return values
-    ends = np.r_[np.flatnonzero(np.diff(cables.span_cable)) + 1, len(cables.span_cable)]
-    starts = np.r_[0, ends[:-1]]
-    return values[:, starts if first else ends - 1]
-
-
-def _sum_spans(cables: _Cables | _PlatformCables, values: FloatArray) -> FloatArray:
-    if cables.span_cable is None:
-        return values
-    return np.asarray(values @ _incidence(cables.span_cable, cables.num_cables).T)
-
-
-def _incidence(span_cable: NDArray[np.int_], num_cables: int) -> FloatArray:
-    """``(m, S)`` ones where span s belongs to cable i: ``values @ incidence.T`` sums spans."""
-    out = np.zeros((num_cables, len(span_cable)))
-    out[span_cable, np.arange(len(span_cable))] = 1.0
-    return out
-
-
 def _initial(
     model: CableModel,
-    cables: _Cables | _PlatformCables,
+    cables: CableForces,
     t_lin: FloatArray,
     p_start: FloatArray | None,
     lo: FloatArray,
@@ -812,7 +659,7 @@ def _initial(
 def _newton(
     robot: CableRobot,
     model: CableModel,
-    cables: _Cables | _PlatformCables,
+    cables: CableForces,
     tau: FloatArray,
     scale: FloatArray,
     t_lin: FloatArray,
@@ -984,7 +831,7 @@ def _stall_reason(
 def _converged_result(
     robot: CableRobot,
     model: CableModel,
-    cables: _Cables | _PlatformCables,
+    cables: CableForces,
     tau: FloatArray,
     scale: FloatArray,
     p: FloatArray,
@@ -1028,7 +875,7 @@ def _converged_result(
 
 def _curvature(
     model: CableModel,
-    cables: _Cables | _PlatformCables,
+    cables: CableForces,
     state: CableState,
     J: FloatArray,
     p: FloatArray,
@@ -1065,7 +912,7 @@ def _curvature(
 def _sequential_qp(
     robot: CableRobot,
     model: CableModel,
-    cables: _Cables | _PlatformCables,
+    cables: CableForces,
     tau: FloatArray,
     scale: FloatArray,
     t_lin: FloatArray,

@@ -6,7 +6,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.cablekit-deps
 EDITABLE := --config-settings editable_mode=strict
 
-.PHONY: demo test lint typecheck unit bench install urdf clean
+.PHONY: demo test lint typecheck unit fuzz bench install urdf clean
 
 $(STAMP): pyproject.toml constraints.txt
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -35,6 +35,10 @@ typecheck: install
 
 unit: install
 	$(BIN)/pytest
+
+# The suite with 20 times the property-test (hypothesis) examples of `make test`.
+fuzz: install
+	HYPOTHESIS_PROFILE=fuzz $(BIN)/pytest -q
 
 bench: install
 	$(BIN)/python benchmarks/run_all.py

@@ -5,9 +5,13 @@ Each of the five findings of the core issue is a regression test here.
 
 import dataclasses
 import math
+import os
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+from scipy.optimize import linprog
 
 import cablekit
 from cablekit.control import inverse_dynamics
@@ -15,6 +19,8 @@ from cablekit.control.stiffness import balancing_tensions
 from cablekit.errors import CableModelError
 from cablekit.kinematics.cables import CABLE_MODELS, Elastic, Straight, register
 
+#: make fuzz (HYPOTHESIS_PROFILE=fuzz) runs 20 times the property examples.
+FUZZ = 20 if os.environ.get("HYPOTHESIS_PROFILE") == "fuzz" else 1
 #: yaw at which the cdpr6 wrench matrix is singular (the rest of q at the spec's rest pose).
 SINGULAR_YAW = 0.7025247687024996
 
@@ -320,9 +326,6 @@ def test_warm_start_gives_the_same_answer(cdpr):
 
 # -- property: verdicts per sample, equal to an LP ----------------------------------------
 
-from hypothesis import HealthCheck, assume, given, settings  # noqa: E402
-from hypothesis import strategies as st  # noqa: E402
-from scipy.optimize import linprog  # noqa: E402
 
 _ROBOTS = {}
 
@@ -346,7 +349,7 @@ def _lp_margin(W, w, lo, hi):
     return -res.fun if res.status == 0 else -np.inf
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=60 * FUZZ, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
     name=st.sampled_from(["cdpr6", "cogiro8"]),
     seed=st.integers(0, 2**32 - 1),

@@ -1,11 +1,16 @@
 """Batch properties of TensionDistributor: LP-exact verdicts, batch-independent answers."""
 
+import os
+
 import numpy as np
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from scipy.optimize import linprog
 
 from cablekit.control.tension_distribution import TensionDistributor
+
+#: make fuzz (HYPOTHESIS_PROFILE=fuzz) runs 20 times the property examples.
+FUZZ = 20 if os.environ.get("HYPOTHESIS_PROFILE") == "fuzz" else 1
 
 #: LP margins closer to the feasibility boundary than this are not judged [-].
 MARGIN = 1e-6
@@ -49,7 +54,7 @@ def _same(a, b, i, j):
     )
 
 
-@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=300 * FUZZ, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
     m=st.sampled_from([6, 7, 8, 10]),
     n=st.integers(1, 5),

@@ -38,6 +38,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 from scipy.linalg.lapack import dgesv
 
+from cablekit import validate
 from cablekit.control.cable_forces import CableForces, cable_forces, cable_sums, end_values
 from cablekit.control.tension_distribution import TensionDistributor
 from cablekit.errors import ConfigurationError, TensionBoundsError
@@ -194,7 +195,7 @@ def _check_inputs(
         if np.ndim(x) == 0:  # a scalar (0 at rest) for every joint and sample
             x = np.full(robot.nv, x, dtype=float) if isinstance(x, (int, float)) else x
         arr, _ = robot.check_velocity(x, what)
-        if len(arr) == 1 and n > 1:
+        if len(arr) == 1 and n != 1:
             arr = np.broadcast_to(arr, (n, robot.nv))
         if len(arr) != n:
             raise ConfigurationError(
@@ -269,6 +270,8 @@ def inverse_dynamics(
         CableModelError: An unknown cable model name (lists the valid ones).
         TensionBoundsError: Bounds with t_min > t_max or NaN.
     """
+    tol = validate.tolerance("tol", tol)
+    max_iterations = validate.iterations("max_iterations", max_iterations, minimum=0)
     model = _resolve_model(robot, cable_model)
     qs, vs, acc = _check_inputs(robot, q, v, a)
     lo, hi = _bounds(robot, tension_bounds)

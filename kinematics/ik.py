@@ -45,6 +45,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from cablekit import validate
 from cablekit.errors import ConfigurationError, IKError
 from cablekit.robots import CableRobot
 
@@ -306,6 +307,10 @@ def _start(robot: CableRobot, q0: ArrayLike | None) -> FloatArray:
     return check_joint_limits(robot, q, "q0")[0].copy()
 
 
+def _ik_error(name: str, value: object, valid: str) -> IKError:
+    return IKError(f"{name} = {value!r} is not valid; valid: {valid}")
+
+
 def solve_ik(
     robot: CableRobot,
     target: pin.SE3 | ArrayLike,
@@ -360,6 +365,9 @@ def solve_ik(
         ConfigurationError: ``q0`` or ``posture`` outside the joint limits.
     """
     start = time.perf_counter()
+    damping = validate.nonnegative("damping", damping, "cost/rad^2", error=_ik_error)
+    step_tolerance = validate.tolerance("step_tolerance", step_tolerance, "rad", error=_ik_error)
+    max_iterations = validate.iterations("max_iterations", max_iterations, error=_ik_error)
     goal = target_pose(robot, target, frame)
     elbow_p = _point(elbow, "elbow")
     post = None if posture is None else check_joint_limits(robot, posture, "posture")[0]
@@ -526,6 +534,16 @@ def solve_ik_gradient_projection(
         An :class:`IKResult`, as :func:`solve_ik`.
     """
     start = time.perf_counter()
+    gain = validate.nonnegative("gain", gain, error=_ik_error)
+    max_step = validate.positive("max_step", max_step, "rad", error=_ik_error)
+    position_tolerance = validate.tolerance(
+        "position_tolerance", position_tolerance, "m", error=_ik_error
+    )
+    orientation_tolerance = validate.tolerance(
+        "orientation_tolerance", orientation_tolerance, "rad", error=_ik_error
+    )
+    step_tolerance = validate.tolerance("step_tolerance", step_tolerance, "rad", error=_ik_error)
+    max_iterations = validate.iterations("max_iterations", max_iterations, error=_ik_error)
     goal = target_pose(robot, target, frame)
     elbow_p = _point(elbow, "elbow")
     post = None if posture is None else check_joint_limits(robot, posture, "posture")[0]

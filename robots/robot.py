@@ -777,15 +777,17 @@ class CableRobot:
     def generalized_gravity(self, q: ArrayLike) -> FloatArray:
         """Generalized gravity g(q) [N, N m]: ``(nv,)`` or ``(n, nv)``."""
         qs, batched = self.check_configuration(q)
-        out = np.array([pin.computeGeneralizedGravity(self.model, self.data, qi) for qi in qs])
+        out = np.empty((len(qs), self.nv))
+        for k, qi in enumerate(qs):
+            out[k] = pin.computeGeneralizedGravity(self.model, self.data, qi)
         return out if batched else out[0]
 
     def nonlinear_effects(self, q: ArrayLike, v: ArrayLike) -> FloatArray:
         """C(q, v) v + g(q): ``(nv,)`` or ``(n, nv)``."""
         qs, vs, batched = self._qv(q, v)
-        out = np.array(
-            [pin.nonLinearEffects(self.model, self.data, qi, vi) for qi, vi in zip(qs, vs)]
-        )
+        out = np.empty((len(qs), self.nv))
+        for k, (qi, vi) in enumerate(zip(qs, vs)):
+            out[k] = pin.nonLinearEffects(self.model, self.data, qi, vi)
         return out if batched else out[0]
 
     def rnea(self, q: ArrayLike, v: ArrayLike, a: ArrayLike) -> FloatArray:
@@ -797,9 +799,9 @@ class CableRobot:
                 f"{self.name}: a has shape {np.shape(a)}; it must match q, shape {np.shape(q)[:-1]}"
                 f" + ({self.nv},)"
             )
-        out = np.array(
-            [pin.rnea(self.model, self.data, qi, vi, ai) for qi, vi, ai in zip(qs, vs, acc)]
-        )
+        out = np.empty((len(qs), self.nv))
+        for k, (qi, vi, ai) in enumerate(zip(qs, vs, acc)):
+            out[k] = pin.rnea(self.model, self.data, qi, vi, ai)
         return out if batched else out[0]
 
     def _qv(self, q: ArrayLike, v: ArrayLike) -> tuple[FloatArray, FloatArray, bool]:

@@ -447,3 +447,22 @@ def test_results_unchanged_from_before_the_core(cdpr, cogiro):
                     np.testing.assert_allclose(
                         got, expected, rtol=1e-12, err_msg=f"{tag} {model} {k}"
                     )
+
+
+@pytest.mark.parametrize("name", ["cdpr6", "cogiro8", "arm8"])
+def test_empty_batches_give_empty_results(name):
+    robot = cablekit.load_robot(name)
+    q = np.zeros((0, robot.nq))
+    for model in ("straight", "catenary") if robot.is_platform else ("straight", "elastic"):
+        sol = inverse_dynamics(robot, q, 0, 0, model)
+        assert sol.tensions.shape == (0, robot.num_cables) and sol.feasible.shape == (0,)
+        assert sol.reason == [] and sol.platform_wrench.shape == (0, 6)
+    assert robot.generalized_gravity(q).shape == (0, robot.nv)
+    assert robot.rnea(q, q[:, : robot.nv], q[:, : robot.nv]).shape == (0, robot.nv)
+    assert robot.span_geometry(q).j_attach.shape[0] == 0
+
+
+@pytest.mark.parametrize("kwargs", [{"tol": float("nan")}, {"tol": -1.0}, {"max_iterations": -1}])
+def test_solver_arguments_are_validated(cdpr, kwargs):
+    with pytest.raises(cablekit.CablekitError, match=next(iter(kwargs))):
+        inverse_dynamics(cdpr, cdpr.neutral(), 0, 0, "catenary", **kwargs)

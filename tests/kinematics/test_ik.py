@@ -190,3 +190,12 @@ def test_random_reachable_targets_converge(arm):
         pe, oe = tool_errors(arm, res.q, goal)
         assert pe <= 1e-9 and oe <= 1e-9
         assert (np.abs(res.q) <= hi + 1e-12).all()
+
+
+@pytest.mark.parametrize(
+    "kwargs", [{"damping": float("nan")}, {"step_tolerance": -1.0}, {"max_iterations": -1}]
+)
+def test_ik_arguments_are_validated(kwargs):
+    arm = cablekit.load_robot("arm8")
+    with pytest.raises(IKError, match=next(iter(kwargs))):
+        solve_ik(arm, [0.39, -0.05, 0.05], **kwargs)

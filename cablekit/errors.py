@@ -31,6 +31,8 @@ __all__ = [
     "FrameDecodeError",
     "HardwareTimeout",
     "AdmittanceError",
+    "ArgumentError",
+    "WorkTooLargeError",
     "SensorError",
 ]
 
@@ -55,14 +57,28 @@ def _where(path: str | Path | None, line: int | None) -> str:
 
 
 class UnknownRobotError(CablekitError, KeyError):
-    """A robot name that is neither a bundled robot nor an existing file."""
+    """A robot name that is neither a bundled robot nor an existing file.
 
-    def __init__(self, name: str, known: Sequence[str]) -> None:
+    Attributes:
+        name: The name given (its ``repr`` when it was not a string or path).
+        known: The bundled robot names.
+        given_type: The type's name when ``robot`` was not a string or path.
+    """
+
+    def __init__(self, name: str, known: Sequence[str], given_type: str | None = None) -> None:
         self.name = name
         self.known = list(known)
+        self.given_type = given_type
         super().__init__(name)
 
     def __str__(self) -> str:
+        if self.given_type is not None:
+            return (
+                f"robot must be a name, a path or URDF XML text, got {self.given_type} "
+                f"{self.name}: known robots are {', '.join(self.known)}, "
+                "or give the path (str or os.PathLike) of a robot spec (.toml) or URDF "
+                "(.urdf) file"
+            )
         return (
             f"unknown robot {self.name!r}: known robots are {', '.join(self.known)}, "
             "or give the path of a robot spec (.toml) or URDF (.urdf) file"
@@ -274,3 +290,38 @@ class SensorError(HardwareError, ValueError):
         self.valid = valid
         hint = f"; valid: {valid}" if valid else ""
         super().__init__(f"sensor {sensor}: {message}{hint}")
+
+
+class ArgumentError(CablekitError, ValueError):
+    """A numeric argument out of its valid range (NaN, infinite, negative, too large).
+
+    Raised by :mod:`cablekit.validate`.
+
+    Attributes:
+        name: The offending argument.
+        value: Its value.
+        valid: The valid range, in words.
+    """
+
+    def __init__(self, name: str, value: object, valid: str, context: str = "") -> None:
+        self.name = name
+        self.value = value
+        self.valid = valid
+        where = f"{context}: " if context else ""
+        super().__init__(f"{where}{name} = {value!r} is not valid; valid: {valid}")
+
+
+class WorkTooLargeError(TrajectoryError):
+    """A request whose estimated work (samples, memory) is beyond what is planned.
+
+    Attributes:
+        samples: Estimated number of samples (values) [-].
+        memory: Estimated memory [bytes].
+    """
+
+    def __init__(
+        self, name: str, value: object, valid: str, samples: float, memory: float, context: str = ""
+    ) -> None:
+        self.samples = samples
+        self.memory = memory
+        super().__init__(name, value, valid, context)

@@ -40,6 +40,25 @@ def _check(name: str, value: float, positive: bool) -> float:
     return number
 
 
+def _check_finite(name: str, value: FloatArray) -> None:
+    """Refuse a non-finite entry, naming its index and value."""
+    if value.ndim == 0:
+        if not math.isfinite(float(value)):
+            raise AdmittanceError(
+                f"{name} [N]" if name != "displacement" else f"{name} [m]",
+                float(value),
+                "a finite number (state unchanged)",
+            )
+        return
+    bad = ~np.isfinite(value)
+    if bad.any():
+        index = tuple(int(i) for i in np.argwhere(bad)[0])
+        where = ", ".join(map(str, index))
+        raise AdmittanceError(
+            f"{name}[{where}]", float(value[index]), "finite numbers (state unchanged)"
+        )
+
+
 class Admittance:
     """Discrete admittance ``dF -> e`` of seed 002 eqs. 24-29.
 
@@ -68,6 +87,15 @@ class Admittance:
         self.w1 = 4.0 * m + 2.0 * d * t + k * t * t
         self.w2 = 2.0 * k * t * t - 8.0 * m
         self.w3 = k * t * t + 4.0 * m - 2.0 * d * t
+        if not (
+            all(math.isfinite(w) for w in (self.w1, self.w2, self.w3)) and 0.0 < t * t < math.inf
+        ):
+            raise AdmittanceError(
+                "(mass, damping, stiffness, dt)",
+                (m, d, k, t),
+                "values whose Tustin coefficients 4M + 2DT + KT^2 and T^2 are finite and "
+                "> 0 (no overflow or underflow)",
+            )
         self._t2 = t * t
         self.reset()
 
@@ -103,12 +131,24 @@ class Admittance:
 
         ``force_error`` is a number or an array (one channel per element, e.g.
         one per cable); its shape must stay the same until :meth:`reset`.
+
+        A non-finite force error (a NaN from a failed sensor read, an
+        infinity) is refused: :class:`AdmittanceError` names the channel and
+        its value, and the filter's state is left untouched, so the next valid
+        :meth:`step` continues from the last valid sample (a NaN would
+        otherwise stay in the state until :meth:`reset`).
+
+        Raises:
+            AdmittanceError: A non-finite force error, or a shape that changed.
         """
         if isinstance(force_error, float | int) and not isinstance(force_error, bool):
             f: Value = float(force_error)
+            if not math.isfinite(f):
+                raise AdmittanceError("force_error [N]", f, "a finite number (state unchanged)")
             self._check_shape(())
         else:
             f = np.array(force_error, dtype=float)
+            _check_finite("force_error", f)
             self._check_shape(f.shape)
             if f.ndim == 0:
                 f = float(f)
@@ -125,10 +165,11 @@ class Admittance:
         clamps it and writes the clamped value back here, so the admittance
         does not integrate the force error it could not act on.
         """
+        value = np.array(displacement, dtype=float)
+        _check_finite("displacement", value)
         if isinstance(self._e1, float):
-            self._e1 = float(displacement)  # type: ignore[arg-type]
+            self._e1 = float(value)
         else:
-            value = np.array(displacement, dtype=float)
             if value.shape != self._e1.shape:
                 raise AdmittanceError("displacement shape", value.shape, f"{self._e1.shape}")
             self._e1 = value
@@ -139,10 +180,14 @@ class Admittance:
         The leading axis is time; trailing axes are independent channels. The
         filter continues from the current state and leaves it where
         :meth:`step` called ``n`` times would.
+
+        Raises:
+            AdmittanceError: A non-finite force error (the state is unchanged).
         """
         f = np.asarray(force_errors, dtype=float)
         if f.ndim == 0:
             raise AdmittanceError("force_errors shape", f.shape, "(n, ...) with a time axis first")
+        _check_finite("force_errors", f)
         self._check_shape(f.shape[1:])
         if f.shape[0] == 0:
             return f.copy()

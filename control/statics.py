@@ -26,15 +26,17 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from cablekit import validate
 from cablekit.control.stiffness import (
     SEED_TENSION,
+    _check_wrench,
     balancing_tensions,
     elastic_cables,
     joint_stiffness,
     static_residual,
     stiffness,
 )
-from cablekit.errors import StiffnessError
+from cablekit.errors import ArgumentError, StiffnessError
 from cablekit.kinematics.cables import Elastic
 from cablekit.kinematics.ik import check_joint_limits
 from cablekit.robots import CableRobot
@@ -52,6 +54,8 @@ FloatArray = NDArray[np.float64]
 
 #: Newton stops when ||r|| is below this [N m].
 RESIDUAL_TOLERANCE = 1e-12
+#: Largest Newton iteration budget of :func:`solve_equilibrium` [-].
+MAX_NEWTON_ITERATIONS = 100_000
 
 
 class CableSprings(NamedTuple):
@@ -170,15 +174,23 @@ def solve_equilibrium(
         springs: The held cables (:func:`cable_springs`).
         q0: Start configuration ``(nq,)`` [rad].
         wrench: Tool wrench ``(6,)`` [N, N m] (a hanging mass m: (0, 0, -m g, 0, 0, 0)).
-        max_iterations: Newton iteration budget.
+        max_iterations: Newton iteration budget, an integer in [1, 100000].
 
     Returns:
         An :class:`Equilibrium`; a cable that goes slack carries no tension
         (listed in ``slack``); ``converged`` is False (with a reason) when the
         residual does not vanish.
+
+    Raises:
+        ArgumentError: ``max_iterations`` not an integer in [1, 100000].
+        StiffnessError: A wrench that is not 6 finite numbers.
+        ConfigurationError: ``q0`` outside the joint limits.
     """
+    max_iterations = validate.iterations(
+        "max_iterations", max_iterations, maximum=MAX_NEWTON_ITERATIONS, error=ArgumentError
+    )
     q = check_joint_limits(robot, q0, "q0")[0].copy()
-    f = np.zeros(6) if wrench is None else np.asarray(wrench, dtype=float)
+    f = _check_wrench(wrench)
     reason = f"no convergence in {max_iterations} Newton iterations"
     converged = False
     it = 0

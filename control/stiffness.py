@@ -118,6 +118,14 @@ def _arm_geometry(robot: CableRobot, qs: FloatArray, hessians: bool) -> _ArmGeom
     incidence matrix sums spans into cables.
     """
     fid = robot.frame_id("tool")
+    if len(qs) == 0:
+        m, nv = robot.num_cables, robot.nv
+        return _ArmGeometry(
+            lengths=np.zeros((0, m)),
+            jacobian=np.zeros((0, m, nv)),
+            cable_hessian=np.zeros((0, m, nv, nv)) if hessians else None,
+            tool_jacobian=np.zeros((0, 6, nv)),
+        )
     span = robot.span_geometry(qs, hessians=hessians)
     assert span.j_anchor is not None and span.j_attach is not None
     incidence = robot.route_segments.incidence
@@ -190,6 +198,31 @@ def _check_tensions(robot: CableRobot, tensions: ArrayLike, n: int) -> FloatArra
             ">= 0 (a cable can only pull)"
         )
     return t
+
+
+def _check_cable_stiffness(robot: CableRobot, value: ArrayLike) -> FloatArray:
+    """``(m,)`` finite axial stiffnesses >= 0 [N/m] (a scalar: every cable)."""
+    m = robot.num_cables
+    try:
+        kc = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise StiffnessError(
+            f"cable_stiffness must be numbers [N/m], got {type(value).__name__}"
+        ) from None
+    if kc.ndim == 0:
+        kc = np.full(m, float(kc))
+    if kc.shape != (m,):
+        raise StiffnessError(
+            f"cable_stiffness must be a scalar or {m} values >= 0 [N/m], got shape {kc.shape}"
+        )
+    ok = (kc >= 0.0) & (kc < np.inf)  # False for NaN too
+    if not ok.all():
+        i = int(np.argmax(~ok))
+        raise StiffnessError(
+            f"cable_stiffness of cable {robot.cable_names[i]!r} = {float(kc[i])!r} N/m is not "
+            "valid; valid: finite and >= 0 [N/m]"
+        )
+    return kc
 
 
 def _check_wrench(wrench: ArrayLike | None) -> FloatArray:
@@ -283,7 +316,9 @@ def balancing_tensions(
     dist = TensionDistributor(robot.num_cables, t_min, hi, cable_names=robot.cable_names)
     geo = _arm_geometry(robot, qs, hessians=False)
     W = geo.jacobian.transpose(0, 2, 1)
-    w = geo.tool_jacobian.transpose(0, 2, 1) @ f - robot.generalized_gravity(qs)
+    # generalized_gravity of an empty batch has shape (0,), not (0, nv)
+    g = robot.generalized_gravity(qs) if len(qs) else np.zeros((0, robot.nv))
+    w = geo.tool_jacobian.transpose(0, 2, 1) @ f - g
     return dist.solve(W, w)
 
 
@@ -355,29 +390,28 @@ def stiffness(
         tensions: Cable tensions [N]: a scalar (every cable), ``(m,)`` or ``(n, m)``.
         wrench: External wrench at the tool ``(6,)`` (force [N], moment [N m],
             world-aligned); default 0.
-        cable_stiffness: Axial stiffness of each cable ``(m,)`` [N/m]; default
-            k_i(T_i) = EA(T_i) / (l_drive + l_i(q)) (:func:`cable_axial_stiffness`).
+        cable_stiffness: Axial stiffness of each cable ``(m,)`` or a scalar
+            [N/m], finite and >= 0; default k_i(T_i) = EA(T_i) / (l_drive +
+            l_i(q)) (:func:`cable_axial_stiffness`).
 
     Returns:
-        A :class:`Stiffness`, or a list of them for a batch of configurations.
+        A :class:`Stiffness`, or a list of them for a batch of configurations
+        (empty for an empty batch ``(0, nq)``).
 
     Raises:
         ConfigurationError: q of the wrong shape, non-finite or outside the limits.
         FrameNotFoundError: The robot has no ``tool`` frame.
         StiffnessError: Tensions of the wrong shape, negative or NaN; a wrench
-            that is not 6 finite numbers; an inextensible cable; K_theta singular.
+            that is not 6 finite numbers; a cable stiffness that is not finite
+            and >= 0 (the message names the cable); an inextensible cable;
+            K_theta singular.
     """
     qs, batched = _check_q(robot, q)
     ts = _check_tensions(robot, tensions, len(qs))
     f = _check_wrench(wrench)
-    kc_fixed = None
-    if cable_stiffness is not None:
-        kc_fixed = np.asarray(cable_stiffness, dtype=float)
-        if kc_fixed.shape != (robot.num_cables,) or (kc_fixed < 0).any():
-            raise StiffnessError(
-                f"cable_stiffness must be {robot.num_cables} values >= 0 [N/m], got shape "
-                f"{kc_fixed.shape}"
-            )
+    kc_fixed = None if cable_stiffness is None else _check_cable_stiffness(robot, cable_stiffness)
+    if len(qs) == 0:
+        return []
     geo = _arm_geometry(robot, qs, hessians=True)
     assert geo.cable_hessian is not None
     if kc_fixed is None:

@@ -22,8 +22,9 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from cablekit import validate
 from cablekit.control.stiffness import SEED_TENSION, Stiffness, stiffness
-from cablekit.errors import StiffnessError
+from cablekit.errors import ArgumentError, StiffnessError
 from cablekit.kinematics.ik import IKResult, pose_error, solve_ik, target_pose
 from cablekit.robots import CableRobot
 
@@ -188,8 +189,18 @@ def maximize_stiffness(
         min_step: Smallest step [rad].
         max_iterations: Iteration budget.
         fd_step: Forward-difference step of the gradient [rad].
+
+    Raises:
+        ArgumentError: ``step``, ``min_step`` or ``fd_step`` not a finite
+            number > 0, ``max_iterations`` not an integer in [0, 100000].
     """
     start = time.perf_counter()
+    step = validate.positive("step", step, "rad", error=ArgumentError)
+    min_step = validate.positive("min_step", min_step, "rad", error=ArgumentError)
+    fd_step = validate.positive("fd_step", fd_step, "rad", error=ArgumentError)
+    max_iterations = validate.iterations(
+        "max_iterations", max_iterations, minimum=0, maximum=100_000, error=ArgumentError
+    )
     obj = StiffnessObjective(objective)
     lo, hi = robot.model.lowerPositionLimit, robot.model.upperPositionLimit
     q = np.asarray(q0, dtype=float).copy()

@@ -56,6 +56,10 @@ RESIDUAL_TOL = 1e-9
 BOUND_TOL = 1e-9
 #: Condition number above which an active-set system counts as singular [-].
 MAX_CONDITION = 1e12
+#: Samples whose largest |W| entry is outside [below, above] are rescaled by a
+#: power of two before solving (W W^T must neither overflow nor underflow) [-].
+_EQUILIBRATE_ABOVE = 2.0**64
+_EQUILIBRATE_BELOW = 2.0**-64
 #: Iterations of the primal-dual active-set stage.
 ACTIVE_SET_ITERATIONS = 12
 #: OSQP's infinity: bounds beyond +-1e30 [N] mean "no bound" to OSQP.
@@ -126,6 +130,43 @@ def _as_bounds(value: ArrayLike, m: int, what: str) -> FloatArray:
     return arr
 
 
+def _row_norms(x: FloatArray) -> FloatArray:
+    """Euclidean norm of each row of ``(n, k)`` ``x``, without overflow or underflow.
+
+    The plain norm where it is representable (the same bits as
+    ``np.linalg.norm``), else ``max|x| * ||x / max|x|||``.
+    """
+    out = np.linalg.norm(x, axis=1)
+    redo = ~np.isfinite(out) | ((out == 0.0) & (x != 0.0).any(axis=1))
+    if redo.any():
+        big = np.abs(x[redo]).max(axis=1)
+        safe = np.where((big > 0) & np.isfinite(big), big, 1.0)
+        out[redo] = safe * np.linalg.norm(x[redo] / safe[:, None], axis=1)
+    return out
+
+
+def _equilibrate(Ws: FloatArray, ws: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Scale each sample's ``W`` and ``w`` by one power of two when ``W`` is far from 1.
+
+    ``W t = w`` and the relative residual are invariant to the scaling, and a
+    power of two scales exactly, so a sample with entries near the ends of the
+    float range (1e300, 1e-300: ``W W^T`` would overflow or underflow) is solved
+    like its scaled copy; other samples are not touched.
+    """
+    if not Ws.size:
+        return Ws, ws
+    big = np.abs(Ws).max(axis=(1, 2))
+    far = (big > _EQUILIBRATE_ABOVE) | ((big < _EQUILIBRATE_BELOW) & (big > 0))
+    if not far.any():
+        return Ws, ws
+    Ws, ws = Ws.copy(), ws.copy()
+    factor = np.ldexp(1.0, -np.frexp(big[far])[1])
+    Ws[far] *= factor[:, None, None]
+    with np.errstate(over="ignore"):
+        ws[far] *= factor[:, None]
+    return Ws, ws
+
+
 def _tolerant(lo: FloatArray, hi: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Bounds widened by the bound tolerance (relative to max(1, |bound|)); inf stays inf."""
     return (
@@ -181,8 +222,9 @@ class TensionDistributor:
         cable_names: Names used in the infeasibility reasons (default c1..cm).
 
     Raises:
-        TensionBoundsError: A bound with t_min > t_max, NaN bounds, bounds or
-            weights of the wrong shape, or a weight <= 0.
+        TensionBoundsError: A bound with t_min > t_max, NaN bounds, t_min =
+            inf or t_max = -inf, bounds or weights of the wrong shape, or a
+            weight <= 0.
     """
 
     def __init__(
@@ -207,6 +249,16 @@ class TensionDistributor:
             )
         self.t_min = _as_bounds(t_min, m, "t_min")
         self.t_max = _as_bounds(t_max, m, "t_max")
+        for name, arr, bad_value, valid in (
+            ("t_min", self.t_min, np.inf, "a finite number or -inf (no lower bound)"),
+            ("t_max", self.t_max, -np.inf, "a finite number or inf (no upper bound)"),
+        ):
+            if (arr == bad_value).any():
+                i = int(np.argmax(arr == bad_value))
+                raise TensionBoundsError(
+                    f"cable {self.cable_names[i]!r}: {name} = {arr[i]} N is not valid; "
+                    f"valid: {valid} [N]"
+                )
         bad = self.t_min > self.t_max
         if bad.any():
             i = int(np.argmax(bad))
@@ -259,7 +311,11 @@ class TensionDistributor:
             bounds: Optional per-sample ``(t_min, t_max)``, each broadcastable
                 to ``(n, m)`` [N], replacing the constructor's bounds for this
                 call (sequential QPs change them at every iteration). A sample
-                whose bounds are NaN or have t_min > t_max is infeasible.
+                whose bounds are NaN, have t_min > t_max, t_min = inf or
+                t_max = -inf is infeasible. A sample whose ``W`` entries are
+                near the ends of the float range is rescaled (exactly, by a
+                power of two) before solving; an empty batch (n = 0) gives
+                empty results.
             start: Optional previous tensions ``(m,)`` or ``(n, m)`` [N] (e.g.
                 the last solution of a sequence), used as the warm start of the
                 OSQP stage of the same sample only; rows with a non-finite
@@ -305,11 +361,12 @@ class TensionDistributor:
             Ws, ws, lo, hi = Ws[good], ws[good], lo[good], hi[good]
             starts = starts[good] if starts is not None else None
 
+        Ws, ws = _equilibrate(Ws, ws)
         stage = self._solve_batch(Ws, ws, lo, hi, starts)
         t = stage.tensions
-        scale = np.linalg.norm(ws, axis=1)
+        scale = _row_norms(ws)
         scale = np.where(scale > 0, scale, 1.0)
-        residual = np.linalg.norm(np.einsum("nkm,nm->nk", Ws, t) - ws, axis=1) / scale
+        residual = _row_norms(np.einsum("nkm,nm->nk", Ws, t) - ws) / scale
         lo_tol, hi_tol = _tolerant(lo, hi)
         within = ((t >= lo_tol) & (t <= hi_tol)).all(axis=1)
         feasible = stage.done & within & (residual <= RESIDUAL_TOL)
@@ -317,8 +374,7 @@ class TensionDistributor:
         if bad.size:
             t[bad] = stage.unbounded[bad]
             residual[bad] = (
-                np.linalg.norm(np.einsum("nkm,nm->nk", Ws[bad], t[bad]) - ws[bad], axis=1)
-                / scale[bad]
+                _row_norms(np.einsum("nkm,nm->nk", Ws[bad], t[bad]) - ws[bad]) / scale[bad]
             )
             for j in bad.tolist():
                 reasons[int(good[j])] = self._reason(
@@ -397,7 +453,7 @@ class TensionDistributor:
         bad_w = ~np.asarray(np.isfinite(ws).all(axis=1))
         bad_b = np.zeros(len(ws), dtype=bool)
         if per_sample_bounds:
-            bad_b = ~np.asarray((lo <= hi).all(axis=1))
+            bad_b = ~np.asarray(((lo <= hi) & (lo < np.inf) & (hi > -np.inf)).all(axis=1))
         out: dict[int, str] = {}
         for s in np.flatnonzero(bad_W | bad_w | bad_b).tolist():
             if bad_W[s] or bad_w[s]:
@@ -408,10 +464,15 @@ class TensionDistributor:
                     "entries must be finite"
                 )
             else:
-                i = int(np.argmax(~(lo[s] <= hi[s])))
+                i = int(np.argmax(~((lo[s] <= hi[s]) & (lo[s] < np.inf) & (hi[s] > -np.inf))))
+                valid = (
+                    "numbers with t_min <= t_max"
+                    if not lo[s, i] <= hi[s, i]
+                    else "t_min < inf and t_max > -inf"
+                )
                 out[s] = (
                     f"cable {self.cable_names[i]!r}: per-sample bounds t_min = {lo[s, i]} N, "
-                    f"t_max = {hi[s, i]} N; valid: numbers with t_min <= t_max"
+                    f"t_max = {hi[s, i]} N; valid: {valid}"
                 )
         return out
 

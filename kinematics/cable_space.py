@@ -23,10 +23,13 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from cablekit import validate
 from cablekit.errors import TrajectoryError
+from cablekit.kinematics.ik import check_joint_limits
 from cablekit.kinematics.scurve import (
     SCurvePlan,
     Trajectory,
+    optimal_duration,
     plan_s_curve,
     sample_times,
     unit_profile,
@@ -50,6 +53,9 @@ FloatArray = NDArray[np.float64]
 PATH_SAMPLES = 201
 #: Re-timing rounds when the path's curvature pushes a cable over a limit [-].
 MAX_RETIMING = 8
+#: Largest number of samples of a planned move [-] (its arrays must also fit
+#: in :data:`cablekit.validate.MAX_WORK_BYTES`).
+MAX_MOVE_SAMPLES = 10_000_000
 
 
 class Actuation(NamedTuple):
@@ -177,7 +183,7 @@ def joint_to_cable(
                 "v", f"{vs.shape[0]} samples", f"{qs.shape[0]} samples, one velocity per q"
             )
         velocity = np.einsum("nmv,nv->nm", robot.cable_jacobian(qs), vs)
-    displacement = lengths - lengths[0]
+    displacement = lengths - lengths[:1]  # an empty batch stays empty
     motor_angle = 2.0 * math.pi * displacement / actuation.lead
     motor_rpm = 60.0 * velocity / actuation.lead
     return CableSpaceTrajectory(ts, lengths, displacement, velocity, motor_angle, motor_rpm)
@@ -195,7 +201,7 @@ def check_motor_limits(
         names: Cable names in the same order (``robot.cable_names``).
         actuation: The drives; ``max_output_rpm`` is the limit.
     """
-    peak = np.abs(cables.motor_rpm).max(axis=0)
+    peak = np.abs(cables.motor_rpm).max(axis=0, initial=0.0)  # 0 for no samples
     i = int(np.argmax(peak))
     limit = float(actuation.max_output_rpm)
     return MotorCheck(
@@ -251,32 +257,53 @@ def plan_arm_move(
         The move, with the limiting cable and the motor check.
 
     Raises:
-        TrajectoryError: a limit that is not a finite number > 0, or ``dt``
-            longer than the move.
+        ConfigurationError: ``q0`` or ``q1`` of the wrong shape, not finite or
+            outside the joint limits (the message names the joint, its value
+            and its limits).
+        TrajectoryError: a limit or ``dt`` that is not a finite number > 0,
+            ``dt`` longer than the move, a platform robot (not an arm).
+        WorkTooLargeError: the estimated samples (duration / dt, times the
+            values per sample for the memory) exceed :data:`MAX_MOVE_SAMPLES`
+            or 1 GB (:data:`cablekit.validate.MAX_WORK_BYTES`); the message
+            gives the estimate and its memory. Checked before any allocation.
     """
     from scipy.interpolate import CubicSpline
 
-    qa, _ = robot.check_configuration(q0)
-    qb, _ = robot.check_configuration(q1)
-    qa, qb = qa[0], qb[0]
+    ctx = "plan_arm_move"
+    if robot.is_platform:
+        raise TrajectoryError(
+            "robot",
+            robot.name,
+            "a cable-driven serial arm (its cables wound by lead-screw drives); "
+            f"{robot.name!r} is a platform robot: plan its cable lengths with s_curve",
+            ctx,
+        )
+    qa = check_joint_limits(robot, q0, "q0")[0]
+    qb = check_joint_limits(robot, q1, "q1")[0]
     delta = qb - qa
-    limits = (
-        v_max,
-        a_max,
-        j_max,
-        a_max if a_max_dec is None else a_max_dec,
-        j_max if j_max_dec is None else j_max_dec,
+    limits = tuple(
+        validate.positive(name, value, unit, error=TrajectoryError)
+        for name, value, unit in (
+            ("v_max", v_max, "m/s"),
+            ("a_max", a_max, "m/s^2"),
+            ("j_max", j_max, "m/s^3"),
+            ("a_max_dec", a_max if a_max_dec is None else a_max_dec, "m/s^2"),
+            ("j_max_dec", j_max if j_max_dec is None else j_max_dec, "m/s^3"),
+        )
     )
+    dt = validate.positive("dt", dt, "s", error=TrajectoryError)
     s_grid = np.linspace(0.0, 1.0, PATH_SAMPLES)
     table = robot.cable_lengths(qa + s_grid[:, None] * delta)
     slope = CubicSpline(s_grid, table, axis=0).derivative()  # dl/ds [m]
     # Distance of the shape for the fastest cable: its speed is g sdot.
     g = float(np.abs(slope(s_grid)).max())
+    _check_move_work(robot, g, limits, dt)
     scale = 1.0
     best: _Timing | None = None
     for _ in range(MAX_RETIMING):
         v, a, j, a_d, j_d = (scale * x for x in limits)
         plan = plan_s_curve(g, v, a, j, dt, a_d, j_d)
+        _check_work(robot, plan.num_samples)
         shape = unit_profile(plan)
         velocity = slope(shape[0]) * shape[1][:, None]
         ratio = _limit_ratios(velocity, dt, plan.decel_start, limits)
@@ -314,6 +341,29 @@ def plan_arm_move(
     limiting = int(np.argmax(ratio))
     motors = check_motor_limits(cables, robot.cable_names, actuation)
     return ArmMove(joints, cables, motors, robot.cable_names[limiting], peaks)
+
+
+def _check_work(robot: CableRobot, samples: float) -> None:
+    """Refuse a move of ``samples`` samples whose arrays would not fit (before allocating)."""
+    # Per sample: t, 4 joint arrays (nq), 5 cable arrays and 2 derivatives (m), shape (4).
+    values = 5 + 4 * robot.nq + 7 * robot.num_cables
+    validate.check_work(
+        f"plan_arm_move on {robot.name!r}: the move",
+        samples,
+        channels=values,
+        max_samples=MAX_MOVE_SAMPLES,
+        hint="raise the limits or dt, or plan a shorter move",
+    )
+
+
+def _check_move_work(robot: CableRobot, g: float, limits: tuple[float, ...], dt: float) -> None:
+    """Estimate the samples of the move (continuous optimum / dt) and refuse what cannot fit."""
+    if g == 0.0:
+        return
+    huge = float(np.finfo(float).max)
+    with np.errstate(over="ignore"):
+        shape = [min(x / g, huge) for x in limits]  # limits of the unit shape
+    _check_work(robot, optimal_duration(*shape) / dt)
 
 
 class _Timing(NamedTuple):

@@ -78,8 +78,9 @@ def plan_polynomial(
     for i, (length, j) in enumerate(zip(lengths, jerk)):
         states[i] = s, v, a
         starts[i + 1] = starts[i] + length
-        s += v * length + a * length**2 / 2 + j * length**3 / 6
-        v += a * length + j * length**2 / 2
+        # Horner form: no length**3, which overflows for phases of 1e100 s and more.
+        s += length * (v + length * (a / 2 + length * j / 6))
+        v += length * (a + length * j / 2)
         a += j * length
     duration = float(starts[7])
     num = math.ceil(duration / move.dt * (1.0 - 1e-12)) + 1

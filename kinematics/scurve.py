@@ -53,14 +53,16 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from cablekit.errors import TrajectoryError
+from cablekit.errors import TrajectoryError, WorkTooLargeError
 
 __all__ = [
+    "MAX_BYTES",
     "MAX_SAMPLES",
     "OptimalMove",
     "SCurvePlan",
     "Trajectory",
     "moving_average",
+    "optimal_duration",
     "optimal_move",
     "optimal_peak_velocity",
     "plan_s_curve",
@@ -75,10 +77,18 @@ FloatArray = NDArray[np.float64]
 
 #: Largest number of samples a planned move may have (memory guard) [-].
 MAX_SAMPLES = 100_000_000
+#: Largest memory of a planned move's arrays (memory guard) [bytes].
+MAX_BYTES = 1_000_000_000
 #: Relative slack when rounding a continuous filter length up to samples [-]
 #: (a length of 3.0000000001 samples is 3 samples; the peak velocity is
 #: then recomputed from the rounded lengths, so no limit is broken).
 _ROUND_SLACK = 1e-9
+#: Largest shape limit [1/s^k]: a distance so small that limit / distance
+#: overflows moves in less than one sample whatever the limit.
+_HUGE = float(np.finfo(float).max)
+#: Smallest shape limit [1/s^k]: a limit / distance that underflows gives a move
+#: too long to plan, refused by the sample count.
+_TINY = 5e-324
 
 
 class Trajectory(NamedTuple):
@@ -208,13 +218,18 @@ def step_counts(m2: int, m3: int, n: int) -> tuple[NDArray[np.int64], ...]:
 # --- continuous-time optimum ------------------------------------------------
 
 
+def _reaches_a(vp: float, a: float, j: float) -> bool:
+    """Whether a ramp to ``vp`` reaches ``a`` (``vp j >= a^2``, written without overflow)."""
+    return vp / a >= a / j
+
+
 def _ramp_time(vp: float, a: float, j: float) -> float:
     """Duration of a jerk-limited rest-to-``vp`` ramp [s]."""
-    return vp / a + a / j if vp * j >= a * a else 2.0 * math.sqrt(vp / j)
+    return vp / a + a / j if _reaches_a(vp, a, j) else 2.0 * math.sqrt(vp / j)
 
 
 def _ramp_time_slope(vp: float, a: float, j: float) -> float:
-    return 1.0 / a if vp * j >= a * a else 1.0 / math.sqrt(vp * j)
+    return 1.0 / a if _reaches_a(vp, a, j) else 1.0 / (math.sqrt(vp) * math.sqrt(j))
 
 
 def optimal_peak_velocity(v: float, a1: float, j1: float, a2: float, j2: float) -> float:
@@ -244,24 +259,64 @@ def optimal_peak_velocity(v: float, a1: float, j1: float, a2: float, j2: float) 
 
     if reach(v) <= 1.0:
         return v
+    # Newton from above; a step that leaves the bracket (lo, hi) -- rounding with
+    # limits near the ends of the float range -- is replaced by a geometric
+    # bisection, so vp stays > 0 and finite.
+    # Start at an upper bound of the root within a constant factor of it:
+    # T_ramp(vp) >= 2 sqrt(vp / j) (AM-GM) and T_ramp(vp) >= vp / a.
+    bound = min(
+        v,
+        (1.0 / (1.0 / math.sqrt(j1) + 1.0 / math.sqrt(j2))) ** (2.0 / 3.0),
+        math.sqrt(2.0 / (1.0 / a1 + 1.0 / a2)),
+    )
     vp = v
-    for _ in range(200):
+    if 0.0 < bound < v:
+        if reach(bound) <= 1.0:  # the bound is the root to rounding (jerk-only ramps)
+            return bound
+        vp = bound
+    lo, hi = 0.0, vp
+    for _ in range(400):
+        f = reach(vp) - 1.0
+        if f > 0.0:
+            hi = vp
+        else:
+            lo = vp
         slope = 0.5 * (_ramp_time(vp, a1, j1) + _ramp_time(vp, a2, j2)) + 0.5 * vp * (
             _ramp_time_slope(vp, a1, j1) + _ramp_time_slope(vp, a2, j2)
         )
-        step = (reach(vp) - 1.0) / slope
-        vp -= step
-        if step <= 1e-15 * vp:
-            break
-    return vp
+        step = f / slope
+        nxt = vp - step
+        if not lo < nxt < hi:
+            nxt = math.sqrt(lo * hi) if lo > 0.0 else 0.5 * hi
+            if not lo < nxt < hi:
+                break
+        elif abs(step) <= 1e-15 * vp:
+            return nxt if reach(nxt) <= 1.0 + 1e-12 else vp
+        vp = nxt
+    return lo if lo > 0.0 else vp
 
 
 def _filter_times(vp: float, a: float, j: float) -> tuple[float, float]:
     """Continuous box lengths ``(T2, T3)`` of a ramp to ``vp`` [s]."""
-    if vp * j >= a * a:
+    if _reaches_a(vp, a, j):
         return vp / a, a / j
     t = math.sqrt(vp / j)
     return t, t
+
+
+def optimal_duration(v: float, a1: float, j1: float, a2: float, j2: float) -> float:
+    """Duration of the time-optimal continuous unit-distance move [s].
+
+    The limits are those of the normalised shape (see :func:`optimal_peak_velocity`);
+    used to estimate a move's samples (``duration / dt``) before planning it.
+    """
+    try:
+        vp = optimal_peak_velocity(v, a1, j1, a2, j2)
+        t2a, t3a = _filter_times(vp, a1, j1)
+        t2d, t3d = _filter_times(vp, a2, j2)
+        return 1.0 / vp + 0.5 * (t2a + t3a + t2d + t3d)
+    except (ZeroDivisionError, OverflowError, ValueError):  # limits near 0 or overflow
+        return math.inf
 
 
 # --- input checking ---------------------------------------------------------
@@ -355,21 +410,39 @@ def optimal_move(
         limits[name] = _positive(name, _per_axis(name, value, m), unit, ctx)
 
     size = np.abs(np.atleast_1d(d))
+    with np.errstate(over="ignore"):
+        return _optimal_move(ctx, dt, limits, size)
+
+
+def _optimal_move(
+    ctx: str, dt: float, limits: dict[str, FloatArray], size: FloatArray
+) -> OptimalMove:
     moving = size > 0
     if not moving.any():
         return OptimalMove(dt, (0.0,) * 5, 0.0, (0.0, 0.0), (0.0, 0.0), 0.0)
     # Limits of the normalised shape s(t) in [0, 1]: the tightest axis rules.
     shape = {
-        name: float(np.min(np.broadcast_to(lim, size.shape)[moving] / size[moving]))
+        name: min(
+            max(float(np.min(np.broadcast_to(lim, size.shape)[moving] / size[moving])), _TINY),
+            _HUGE,
+        )
         for name, lim in limits.items()
     }
     v, a1, j1 = shape["v_max"], shape["a_max"], shape["j_max"]
     a2, j2 = shape["a_max_dec"], shape["j_max_dec"]
 
-    vp = optimal_peak_velocity(v, a1, j1, a2, j2)
-    t2a, t3a = _filter_times(vp, a1, j1)
-    t2d, t3d = _filter_times(vp, a2, j2)
-    optimal = 1.0 / vp + 0.5 * (t2a + t3a + t2d + t3d)
+    with np.errstate(all="ignore"):
+        try:
+            vp = optimal_peak_velocity(v, a1, j1, a2, j2)
+        except (ZeroDivisionError, OverflowError, ValueError):  # limits near 0
+            vp = math.nan
+        if not 0.0 < vp < math.inf:  # limits at the ends of the float range
+            vp, optimal = math.nan, math.inf
+            t2a = t3a = t2d = t3d = math.inf
+        else:
+            t2a, t3a = _filter_times(vp, a1, j1)
+            t2d, t3d = _filter_times(vp, a2, j2)
+            optimal = 1.0 / vp + 0.5 * (t2a + t3a + t2d + t3d)
     if optimal < dt:
         raise TrajectoryError(
             "dt",
@@ -378,13 +451,20 @@ def optimal_move(
             f"(distance {float(size.max()):.6g}); the move is shorter than one sample",
             ctx,
         )
-    if optimal / dt > MAX_SAMPLES:
-        raise TrajectoryError(
+    samples = optimal / dt
+    axes = int(size.size)
+    # t, p, v, a, j per axis, and the unit profile's 4 float and 6 integer arrays [bytes]
+    memory = (samples + 5) * (11 + 4 * axes) * 8.0
+    if not (samples <= MAX_SAMPLES and memory <= MAX_BYTES):
+        raise WorkTooLargeError(
             "dt",
             dt,
-            f">= {optimal / MAX_SAMPLES:.6g} s: the move lasts {optimal:.6g} s and at most "
-            f"{MAX_SAMPLES} samples are planned",
-            ctx,
+            f">= {optimal / MAX_SAMPLES:.6g} s: the move lasts {optimal:.6g} s, "
+            f"{samples:.3g} samples ({memory / 1e9:.3g} GB for {axes} axis(es)) and at most "
+            f"{MAX_SAMPLES} samples and {MAX_BYTES / 1e9:g} GB are planned",
+            samples=samples,
+            memory=memory,
+            context=ctx,
         )
     return OptimalMove(dt, (v, a1, j1, a2, j2), vp, (t2a, t3a), (t2d, t3d), optimal)
 

@@ -205,6 +205,7 @@ def _spec(
     lines = [f"# {HEADER}", f"# {description}" if description else "#"]
     lines.append(f'name = "{name}"')
     lines.append(f'urdf = "{urdf}"')
+    lines.append(f"num_cables = {len(cables)}  # [[cables]] tables below")
     lines.append(f"gravity = {_toml_value(float(gravity))}  # [m/s^2] along world -z")
     lines.append(f"neutral = {_toml_value([float(x) for x in neutral])}")
     if euler:

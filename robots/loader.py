@@ -4,13 +4,30 @@ from __future__ import annotations
 
 import importlib.metadata
 import importlib.resources
+import math
+import os
 from collections.abc import Sequence
 from pathlib import Path
 
-from cablekit.errors import CablekitError, SpecError, UnknownRobotError
+import pinocchio as pin
+
+from cablekit.errors import (
+    CablekitError,
+    ConfigurationError,
+    FrameNotFoundError,
+    SpecError,
+    UnknownRobotError,
+)
 from cablekit.robots.robot import CableRobot
-from cablekit.robots.spec import Cable, RobotSpec, load_spec
-from cablekit.robots.urdf import is_urdf_text
+from cablekit.robots.spec import (
+    Cable,
+    RobotSpec,
+    check_cables,
+    invalid_gravity,
+    load_spec,
+    short_repr,
+)
+from cablekit.robots.urdf import build_model, is_urdf_text
 
 __all__ = [
     "BUNDLED_ROBOTS",
@@ -83,19 +100,107 @@ def example_robot_urdf(name: str) -> Path:
 
 
 def robot_from_spec(spec: RobotSpec) -> CableRobot:
-    """Build the robot a parsed spec describes."""
-    return CableRobot.from_urdf(
-        spec.urdf,
-        spec.cables,
-        name=spec.name,
-        gravity=spec.gravity,
-        neutral=spec.neutral,
-        euler_joints=spec.euler_joints,
-    )
+    """Build the robot a parsed spec describes.
+
+    Errors found only once the model exists (a neutral of the wrong length,
+    an unknown Euler joint, a route through a missing frame) carry the spec
+    file and the line of the offending key or ``[[cables]]`` table.
+
+    Raises:
+        URDFError: The spec's URDF is malformed.
+        SpecError: ``neutral`` or ``euler_joints`` do not fit the model.
+        FrameNotFoundError: An Euler joint or a route frame is not in the
+            model; the message starts with the spec's ``path:line``.
+    """
+    model, path = build_model(spec.urdf)
+    _check_spec_against_model(spec, model)
+    try:
+        return CableRobot(
+            model,
+            spec.cables,
+            name=spec.name,
+            gravity=spec.gravity,
+            neutral=spec.neutral,
+            euler_joints=spec.euler_joints,
+            urdf_path=path,
+        )
+    except FrameNotFoundError:
+        raise
+    except SpecError as exc:
+        if exc.path is not None or spec.source is None:
+            raise
+        raise type(exc)(exc.message, spec.source) from exc
+    except ConfigurationError as exc:
+        if spec.source is None:
+            raise
+        raise SpecError(str(exc), spec.source) from exc
+
+
+def _check_spec_against_model(spec: RobotSpec, model: pin.Model) -> None:
+    """Raise located errors for the parts of ``spec`` that only the model can check."""
+    source, lines = spec.source, spec.lines
+    if spec.neutral is not None and len(spec.neutral) != model.nq:
+        raise SpecError(
+            f"neutral has {len(spec.neutral)} values; the model {spec.urdf.name} has "
+            f"nq = {model.nq} (joints {', '.join(list(model.names)[1:])})",
+            source,
+            lines.get("neutral"),
+        )
+    if spec.neutral is not None:
+        for name, joint in zip(list(model.names)[1:], list(model.joints)[1:]):
+            if joint.nq != 1:  # a quaternion's limits are not a box
+                continue
+            k = int(joint.idx_q)
+            value, low, high = (
+                spec.neutral[k],
+                model.lowerPositionLimit[k],
+                model.upperPositionLimit[k],
+            )
+            if not low <= value <= high:
+                raise SpecError(
+                    f"neutral[{k}] = {value} is outside the limits of joint {name!r}; "
+                    f"valid: {low:g} <= neutral[{k}] <= {high:g}",
+                    source,
+                    lines.get("neutral"),
+                )
+            if len(spec.euler_joints) == 3 and name == spec.euler_joints[1]:
+                if abs(value) >= math.pi / 2:
+                    raise SpecError(
+                        f"neutral[{k}] = {value} puts euler joint {name!r} at gimbal lock; "
+                        f"valid: |neutral[{k}]| < pi/2",
+                        source,
+                        lines.get("neutral"),
+                    )
+    joint_names = list(model.names)[1:]
+    for index, joint in enumerate(spec.euler_joints):
+        if not model.existJointName(joint):
+            raise FrameNotFoundError(
+                joint, joint_names, context=f"{spec.where('euler_joints')}{spec.name}: euler joint"
+            )
+        if index == 1 and model.joints[model.getJointId(joint)].nq != 1:
+            raise SpecError(
+                f"euler joint {joint!r} must have nq = 1", source, lines.get("euler_joints")
+            )
+    frames: list[str] | None = None
+    for index, cable in enumerate(spec.cables):
+        for frame in cable.route:
+            if not model.existFrame(frame):
+                frames = frames or [f.name for f in model.frames]
+                where = spec.where(f"cables[{index}]")
+                raise FrameNotFoundError(
+                    frame, frames, context=f"{where}{spec.name}: cable {cable.name!r}"
+                )
+
+
+def _is_file(path: Path) -> bool:
+    try:
+        return path.is_file()
+    except (OSError, ValueError):  # a name too long for the file system, a NUL byte
+        return False
 
 
 def load_robot(
-    robot: str | Path,
+    robot: str | os.PathLike[str],
     cables: Sequence[Cable] = (),
     *,
     gravity: float = 9.81,
@@ -106,29 +211,41 @@ def load_robot(
         robot: ``"cdpr6"``, ``"cogiro8"``, ``"arm8"``; the path of a robot spec
             (``.toml``) or of a URDF (``.urdf``/``.xml``); or URDF XML text.
         cables: Cables for a URDF (a spec file brings its own).
-        gravity: Magnitude of gravity along -z for a URDF [m/s^2].
+        gravity: Magnitude of gravity along -z for a URDF [m/s^2]; finite, >= 0.
 
     Returns:
         The robot with its Pinocchio model, data and cables.
 
     Raises:
-        UnknownRobotError: ``robot`` is neither a known name nor a file.
-        SpecError, URDFError: The spec or URDF is malformed.
+        UnknownRobotError: ``robot`` is neither a known name nor a file (or
+            not a string or path at all).
+        SpecError, URDFError: The spec or URDF is malformed, or ``cables`` is
+            not a sequence of :class:`Cable`.
+        ConfigurationError: ``gravity`` is not finite and >= 0.
         FrameNotFoundError: A cable route names a missing frame.
     """
+    if not isinstance(robot, (str, os.PathLike)) or not isinstance(os.fspath(robot), str):
+        raise UnknownRobotError(short_repr(robot), BUNDLED_ROBOTS, type(robot).__name__)
+    cables = check_cables(cables)
     if isinstance(robot, str) and robot in BUNDLED_ROBOTS:
         if cables:
             raise SpecError(f"{robot!r} brings its own cables; pass a URDF to give cables")
         return robot_from_spec(load_spec(bundled_spec_path(robot), _urdf_dir()))
-    if isinstance(robot, str) and is_urdf_text(robot):
-        return CableRobot.from_urdf(robot, cables, gravity=gravity)
+    urdf = isinstance(robot, str) and is_urdf_text(robot)
     path = Path(robot)
-    if not path.is_file():
-        raise UnknownRobotError(str(robot), BUNDLED_ROBOTS)
-    if path.suffix == ".toml":
+    if not urdf and not _is_file(path):
+        raise UnknownRobotError(short_repr(str(robot), 200)[1:-1], BUNDLED_ROBOTS)
+    if not urdf and path.suffix == ".toml":
         if cables:
             raise SpecError("a spec file brings its own cables; do not also pass cables", path)
         return robot_from_spec(load_spec(path, _urdf_dir()))
-    if path.suffix in (".urdf", ".xml"):
-        return CableRobot.from_urdf(path, cables, name=path.stem, gravity=gravity)
-    raise SpecError(f"unknown file type {path.suffix!r}; valid: .toml (spec), .urdf or .xml", path)
+    if not urdf and path.suffix not in (".urdf", ".xml"):
+        raise SpecError(
+            f"unknown file type {path.suffix!r}; valid: .toml (spec), .urdf or .xml", path
+        )
+    problem = invalid_gravity(gravity)
+    if problem:
+        raise ConfigurationError(problem)
+    if urdf:
+        return CableRobot.from_urdf(str(robot), cables, gravity=gravity)
+    return CableRobot.from_urdf(path, cables, name=path.stem, gravity=gravity)

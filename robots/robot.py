@@ -12,7 +12,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from cablekit.errors import ConfigurationError, FrameNotFoundError, GimbalLockError
-from cablekit.robots.spec import Cable, check_cables
+from cablekit.robots.spec import Cable, check_cables, invalid_gravity
 from cablekit.robots.urdf import build_model
 
 __all__ = ["CableRobot", "PlatformGeometry", "RouteSegments", "SpanGeometry", "point_hessians"]
@@ -167,12 +167,15 @@ class CableRobot:
             SpecError: Duplicate cable names.
             ConfigurationError: ``neutral`` or ``euler_joints`` do not fit the model.
         """
+        problem = invalid_gravity(gravity)
+        if problem:
+            raise ConfigurationError(f"{name or model.name}: {problem}")
         self.model = model
         self.model.gravity.linear = np.array([0.0, 0.0, -float(gravity)])
         self.data = model.createData()
         self.name = name or model.name
         self.urdf_path = urdf_path
-        self.cables = check_cables(list(cables))
+        self.cables = check_cables(cables)
         self.frame_names = [f.name for f in model.frames]
         self._route_ids = [
             np.array([self.frame_id(f, context=f"{self.name}: cable {c.name!r}") for f in c.route])
@@ -220,10 +223,11 @@ class CableRobot:
             -1, 3
         )
         self._moving_joints = sorted({j for j in parents if j > 0})
+        group = {j: g for g, j in enumerate(self._moving_joints)}
         self._moving_frames = np.array([k for k, j in enumerate(parents) if j > 0], dtype=int)
         self._fixed_frames = np.array([k for k, j in enumerate(parents) if j == 0], dtype=int)
         self._moving_group = np.array(
-            [self._moving_joints.index(j) for j in parents if j > 0], dtype=int
+            [group[j] for j in parents if j > 0], dtype=int
         )
         self._moving_offset = offsets[self._moving_frames].reshape(-1, 3)
         # frames of the universe: their placement is already in the world frame

@@ -4,6 +4,7 @@ A spec is a TOML file::
 
     name = "cdpr6"
     urdf = "cdpr6.urdf"        # relative to the spec file, else a bundled URDF
+    num_cables = 8             # optional: how many [[cables]] tables follow
     gravity = 9.8              # [m/s^2] along world -z
     neutral = [0, 0, 150, 0, 0, 0]   # optional rest configuration
     euler_joints = ["yaw", "pitch", "roll"]   # optional gimbal-lock check
@@ -29,12 +30,13 @@ from __future__ import annotations
 import math
 import re
 import sys
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from cablekit.errors import SpecError
+from cablekit.robots.reading import read_text
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -44,7 +46,27 @@ else:  # pragma: no cover - exercised on Python 3.10 only
 __all__ = ["Cable", "RobotSpec", "load_spec", "parse_spec"]
 
 _CABLE_KEYS = ("unit_weight", "ea", "ea_per_tension", "tension_min", "tension_max", "l_drive")
-_TOP_KEYS = ("name", "urdf", "gravity", "neutral", "euler_joints", "cable_defaults", "cables")
+_TOP_KEYS = (
+    "name",
+    "urdf",
+    "num_cables",
+    "gravity",
+    "neutral",
+    "euler_joints",
+    "cable_defaults",
+    "cables",
+)
+_CABLES_HEADER = re.compile(r"^\s*\[\[\s*cables\s*\]\]")
+
+
+def short_repr(value: object, limit: int = 60) -> str:
+    """``repr(value)``, cut to ``limit`` characters for messages."""
+    text = repr(value)
+    return text if len(text) <= limit else f"{text[: limit - 3]}..."
+
+
+def _is_number(value: object) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 
 @dataclass(frozen=True)
@@ -75,9 +97,19 @@ class Cable:
 
     def __post_init__(self) -> None:
         """Check the values; raise :class:`SpecError` naming the bad one."""
-        object.__setattr__(self, "route", tuple(self.route))
-        if not self.name:
-            raise SpecError("cable name must be a non-empty string")
+        if not isinstance(self.name, str) or not self.name:
+            raise SpecError(f"cable name must be a non-empty string, got {short_repr(self.name)}")
+        route: object = self.route
+        if isinstance(route, (str, bytes)):
+            raise SpecError(
+                f"cable {self.name!r}: route must be a list of frame names, "
+                f"got the string {short_repr(route)}"
+            )
+        if not isinstance(route, Iterable):
+            raise SpecError(
+                f"cable {self.name!r}: route must be a list of frame names, got {short_repr(route)}"
+            )
+        object.__setattr__(self, "route", tuple(route))
         if len(self.route) < 2 or not all(isinstance(f, str) and f for f in self.route):
             raise SpecError(
                 f"cable {self.name!r}: route must list at least 2 frame names, got {self.route!r}"
@@ -91,7 +123,7 @@ class Cable:
             ("ea_per_tension", self.ea_per_tension, "[-] >= 0, finite", lambda v: 0 <= v < 1e6),
         ]
         for key, value, valid, ok in checks:
-            if not isinstance(value, (int, float)) or math.isnan(value) or not ok(value):
+            if not _is_number(value) or math.isnan(value) or not ok(value):
                 raise SpecError(
                     f"cable {self.name!r}: {key} = {value!r} is invalid; valid: {valid}"
                 )
@@ -115,6 +147,8 @@ class RobotSpec:
         euler_joints: Names of a (yaw, pitch, roll) joint triple whose middle
             joint must stay away from +-pi/2, or empty.
         source: The spec file, when read from one.
+        lines: 1-based line of each top-level key (``"neutral"``, ...) and of
+            each cable's table (``"cables[0]"``, ...) in ``source``.
     """
 
     name: str
@@ -124,22 +158,61 @@ class RobotSpec:
     neutral: tuple[float, ...] | None = None
     euler_joints: tuple[str, ...] = ()
     source: Path | None = field(default=None, compare=False)
+    lines: Mapping[str, int] = field(default_factory=dict, compare=False, repr=False)
+
+    def where(self, key: str) -> str:
+        """``"path:line: "`` of ``key`` in the spec file (``""`` for an in-memory spec)."""
+        if self.source is None:
+            return ""
+        line = self.lines.get(key)
+        return f"{self.source}:{line}: " if line is not None else f"{self.source}: "
 
 
-def _line_of(text: str, pattern: str, start_line: int = 1) -> int | None:
-    """1-based line of the first match of ``pattern`` at or after ``start_line``."""
-    for number, line in enumerate(text.splitlines(), start=1):
-        if number >= start_line and re.search(pattern, line):
-            return number
-    return None
+def invalid_gravity(value: object) -> str | None:
+    """The message for an invalid gravity magnitude, or ``None`` if ``value`` is valid."""
+    if _is_number(value):
+        try:
+            number = float(value)  # type: ignore[arg-type]
+        except OverflowError:
+            number = math.inf
+        if number >= 0 and math.isfinite(number):
+            return None
+    return f"gravity = {short_repr(value)} m/s^2 is invalid; valid: finite, >= 0"
+
+
+class _Lines:
+    """The lines of a spec, split once: lookups cost one scan, never a re-split."""
+
+    def __init__(self, text: str) -> None:
+        self.lines = text.splitlines()
+        self.cable_headers = [
+            number for number, line in enumerate(self.lines, start=1) if _CABLES_HEADER.match(line)
+        ]
+
+    def find(self, pattern: str, start_line: int = 1) -> int | None:
+        """1-based line of the first match of ``pattern`` at or after ``start_line``."""
+        compiled = re.compile(pattern)
+        for number in range(max(start_line, 1), len(self.lines) + 1):
+            if compiled.search(self.lines[number - 1]):
+                return number
+        return None
+
+    def cable(self, index: int) -> int | None:
+        """Line of the ``index``-th ``[[cables]]`` header."""
+        return self.cable_headers[index] if index < len(self.cable_headers) else None
 
 
 def _number(value: Any, where: str, path: Path | None, line: int | None) -> float:
     if isinstance(value, str) and value.strip().lower() in ("inf", "+inf", "infinity"):
         return math.inf
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise SpecError(f"{where} must be a number, got {value!r}", path, line)
-    return float(value)
+    if not _is_number(value):
+        raise SpecError(f"{where} must be a number, got {short_repr(value)}", path, line)
+    try:
+        return float(value)
+    except OverflowError:
+        raise SpecError(
+            f"{where} = {short_repr(value, 30)} is invalid; valid: a finite number", path, line
+        ) from None
 
 
 def parse_spec(
@@ -157,52 +230,57 @@ def parse_spec(
         SpecError: Malformed TOML or a missing, unknown or invalid key; the
             message gives the file and line.
     """
-    try:
-        raw = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        match = re.search(r"line (\d+)", str(exc))
-        line = int(match.group(1)) if match else None
-        if line is None and "end of document" in str(exc):
-            line = max(1, len(text.splitlines()))
-        raise SpecError(f"invalid TOML: {exc}", path, line) from None
+    lines = _Lines(text)
+    raw = _load_toml(text, path, lines)
+    found: dict[str, int] = {}
     for key in raw:
+        line = lines.find(rf"^\s*\[?\[?{re.escape(key)}\b")
         if key not in _TOP_KEYS:
-            raise SpecError(
-                f"unknown key {key!r}; valid keys: {', '.join(_TOP_KEYS)}",
-                path,
-                _line_of(text, rf"^\s*\[?\[?{re.escape(key)}\b"),
-            )
+            raise SpecError(f"unknown key {key!r}; valid keys: {', '.join(_TOP_KEYS)}", path, line)
+        if line is not None:
+            found[key] = line
     for key in ("name", "urdf", "cables"):
         if key not in raw:
             raise SpecError(f"missing required key {key!r}", path)
     name = raw["name"]
     if not isinstance(name, str) or not name:
         raise SpecError(
-            f"name must be a non-empty string, got {name!r}", path, _line_of(text, r"^\s*name\s*=")
+            f"name must be a non-empty string, got {short_repr(name)}", path, found.get("name")
         )
-    urdf = _resolve_urdf(raw["urdf"], path, bundled_urdf_dir, _line_of(text, r"^\s*urdf\s*="))
-    gravity = _number(raw.get("gravity", 9.81), "gravity", path, _line_of(text, r"^\s*gravity\s*="))
-    if not (gravity >= 0 and math.isfinite(gravity)):
-        raise SpecError(f"gravity = {gravity} m/s^2 is invalid; valid: finite, >= 0", path)
+    urdf = _resolve_urdf(raw["urdf"], path, bundled_urdf_dir, found.get("urdf"))
+    line = found.get("gravity")
+    gravity = _number(raw.get("gravity", 9.81), "gravity", path, line)
+    problem = invalid_gravity(gravity)
+    if problem:
+        raise SpecError(problem, path, line)
     neutral = raw.get("neutral")
     if neutral is not None:
-        line = _line_of(text, r"^\s*neutral\s*=")
+        line = found.get("neutral")
         if not isinstance(neutral, list):
-            raise SpecError(f"neutral must be a list of numbers, got {neutral!r}", path, line)
-        neutral = tuple(_number(v, "neutral entry", path, line) for v in neutral)
+            raise SpecError(
+                f"neutral must be a list of numbers, got {short_repr(neutral)}", path, line
+            )
+        neutral = tuple(_number(v, f"neutral[{i}]", path, line) for i, v in enumerate(neutral))
+        for i, value in enumerate(neutral):
+            if not math.isfinite(value):
+                raise SpecError(
+                    f"neutral[{i}] = {value} is invalid; valid: a finite number", path, line
+                )
     euler = raw.get("euler_joints", [])
     if not (
         isinstance(euler, list) and len(euler) in (0, 3) and all(isinstance(e, str) for e in euler)
     ):
         raise SpecError(
-            f"euler_joints must list 3 joint names (yaw, pitch, roll), got {euler!r}",
+            f"euler_joints must list 3 joint names (yaw, pitch, roll), got {short_repr(euler)}",
             path,
-            _line_of(text, r"^\s*euler_joints\s*="),
+            found.get("euler_joints"),
         )
     defaults = raw.get("cable_defaults", {})
     if not isinstance(defaults, Mapping):
-        raise SpecError("cable_defaults must be a table", path, _line_of(text, r"cable_defaults"))
-    cables = _parse_cables(raw["cables"], defaults, text, path)
+        raise SpecError("cable_defaults must be a table", path, found.get("cable_defaults"))
+    cables = _parse_cables(raw["cables"], defaults, lines, path)
+    found.update({f"cables[{i}]": n for i, n in enumerate(lines.cable_headers)})
+    _check_count(raw.get("num_cables"), len(cables), path, found.get("num_cables"))
     return RobotSpec(
         name=name,
         urdf=urdf,
@@ -211,12 +289,48 @@ def parse_spec(
         neutral=neutral,
         euler_joints=tuple(euler),
         source=path,
+        lines=found,
     )
 
 
+def _load_toml(text: str, path: Path | None, lines: _Lines) -> dict[str, Any]:
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        match = re.search(r"line (\d+)", str(exc))
+        line = int(match.group(1)) if match else None
+        if line is None and "end of document" in str(exc):
+            line = max(1, len(lines.lines))
+        raise SpecError(f"invalid TOML: {exc}", path, line) from None
+    except (RecursionError, MemoryError) as exc:
+        raise SpecError(
+            f"invalid TOML: nested too deeply or too large to parse ({type(exc).__name__})", path
+        ) from None
+    except ValueError as exc:  # e.g. an integer beyond Python's digit limit
+        raise SpecError(f"invalid TOML: {exc}", path) from None
+
+
+def _check_count(declared: Any, read: int, path: Path | None, line: int | None) -> None:
+    """Compare the optional ``num_cables`` with the number of ``[[cables]]`` tables read."""
+    if declared is None:
+        return
+    if not isinstance(declared, int) or isinstance(declared, bool) or declared < 1:
+        raise SpecError(
+            f"num_cables must be a positive integer, got {short_repr(declared)}", path, line
+        )
+    if declared != read:
+        plural = "cable was" if read == 1 else "cables were"
+        raise SpecError(
+            f"num_cables = {declared} but {read} {plural} read ([[cables]] tables); "
+            "the file may be truncated",
+            path,
+            line,
+        )
+
+
 def _resolve_urdf(value: Any, path: Path | None, bundled: Path | None, line: int | None) -> Path:
-    if not isinstance(value, str) or not value:
-        raise SpecError(f"urdf must be a file name, got {value!r}", path, line)
+    if not isinstance(value, str) or not value or "\0" in value:
+        raise SpecError(f"urdf must be a file name, got {short_repr(value)}", path, line)
     candidates = []
     given = Path(value)
     if given.is_absolute():
@@ -226,43 +340,55 @@ def _resolve_urdf(value: Any, path: Path | None, bundled: Path | None, line: int
         if bundled is not None:
             candidates.append(bundled / given)
     for candidate in candidates:
-        if candidate.is_file():
-            return candidate
+        try:
+            if candidate.is_file():
+                return candidate
+        except OSError:  # a name too long for the file system
+            pass
     tried = ", ".join(str(c) for c in candidates) or value
     raise SpecError(f"urdf file {value!r} not found (looked at {tried})", path, line)
 
 
 def _parse_cables(
-    raw: Any, defaults: Mapping[str, Any], text: str, path: Path | None
+    raw: Any, defaults: Mapping[str, Any], lines: _Lines, path: Path | None
 ) -> tuple[Cable, ...]:
     if not isinstance(raw, list) or not raw:
-        raise SpecError("cables must be a non-empty array of tables ([[cables]])", path)
+        raise SpecError(
+            "cables must be a non-empty array of tables ([[cables]])", path, lines.cable(0)
+        )
     for key in defaults:
         if key not in _CABLE_KEYS:
             raise SpecError(
                 f"unknown cable_defaults key {key!r}; valid: {', '.join(_CABLE_KEYS)}",
                 path,
-                _line_of(text, rf"^\s*{re.escape(key)}\s*="),
+                lines.find(rf"^\s*{re.escape(key)}\s*="),
             )
     cables: list[Cable] = []
     seen: set[str] = set()
-    section_line = 1
     for index, entry in enumerate(raw):
-        section_line = (_line_of(text, r"^\s*\[\[\s*cables\s*\]\]", section_line) or 0) + 1
-        line = section_line - 1 or None
+        line = lines.cable(index)
         if not isinstance(entry, Mapping):
             raise SpecError(f"cables[{index}] must be a table", path, line)
+        if not entry:
+            raise SpecError(
+                f"cables[{index}] is empty: a [[cables]] header with no keys (is the file "
+                "truncated?); valid: a table with at least route = [...]",
+                path,
+                line,
+            )
         unknown = [k for k in entry if k not in ("name", "route", *_CABLE_KEYS)]
         if unknown:
             raise SpecError(
                 f"cables[{index}]: unknown key {unknown[0]!r}; valid: name, route, "
                 + ", ".join(_CABLE_KEYS),
                 path,
-                _line_of(text, rf"^\s*{re.escape(unknown[0])}\s*=", section_line) or line,
+                lines.find(rf"^\s*{re.escape(unknown[0])}\s*=", line or 1) or line,
             )
         name = entry.get("name", f"cable{index + 1}")
         if not isinstance(name, str):
-            raise SpecError(f"cables[{index}]: name must be a string, got {name!r}", path, line)
+            raise SpecError(
+                f"cables[{index}]: name must be a string, got {short_repr(name)}", path, line
+            )
         if name in seen:
             raise SpecError(f"duplicate cable name {name!r}", path, line)
         seen.add(name)
@@ -282,19 +408,35 @@ def _parse_cables(
 
 
 def load_spec(path: str | Path, bundled_urdf_dir: Path | None = None) -> RobotSpec:
-    """Read and parse the robot spec file at ``path``."""
+    """Read and parse the robot spec file at ``path``.
+
+    Raises:
+        SpecError: The file cannot be read, is not UTF-8, or is not a valid
+            spec; the message gives the file and line.
+    """
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise SpecError(f"cannot read spec file: {exc.strerror}", path) from None
-    return parse_spec(text, path, bundled_urdf_dir)
+    return parse_spec(read_text(path, SpecError, "spec file"), path, bundled_urdf_dir)
 
 
-def check_cables(cables: Sequence[Cable]) -> tuple[Cable, ...]:
-    """Check that cable names are unique; return the cables as a tuple."""
-    names = [c.name for c in cables]
-    for name in names:
-        if names.count(name) > 1:
-            raise SpecError(f"duplicate cable name {name!r}")
-    return tuple(cables)
+def check_cables(cables: object) -> tuple[Cable, ...]:
+    """Check that ``cables`` is a sequence of :class:`Cable` with unique names.
+
+    Raises:
+        SpecError: Not a sequence, an entry that is not a ``Cable``, or two
+            cables with one name.
+    """
+    if isinstance(cables, (str, bytes, Mapping)) or not isinstance(cables, Iterable):
+        raise SpecError(
+            f"cables must be a sequence of Cable, got {type(cables).__name__} {short_repr(cables)}"
+        )
+    result = tuple(cables)
+    seen: set[str] = set()
+    for index, cable in enumerate(result):
+        if not isinstance(cable, Cable):
+            raise SpecError(
+                f"cables[{index}] must be a Cable, got {type(cable).__name__} {short_repr(cable)}"
+            )
+        if cable.name in seen:
+            raise SpecError(f"duplicate cable name {cable.name!r}")
+        seen.add(cable.name)
+    return result

@@ -1,9 +1,9 @@
 """Suite-wide set-up: a non-interactive matplotlib backend and hypothesis profiles.
 
 Property tests run a bounded number of examples in ``make test`` (profile
-"ci"); ``make fuzz`` sets ``HYPOTHESIS_PROFILE=fuzz`` and each property test
-multiplies its example count by 20 (``FUZZ = 20 if ... == "fuzz" else 1`` at
-the top of the module).
+"ci", 100 per test unless a test says otherwise); ``make fuzz`` sets
+``HYPOTHESIS_PROFILE=fuzz``: 2000 per test, and a test with its own count
+multiplies it by 20 (``FUZZ = 20 if ... == "fuzz" else 1`` in its module).
 """
 
 import os
@@ -13,6 +13,6 @@ from hypothesis import settings
 
 matplotlib.use("Agg")
 
-settings.register_profile("ci", deadline=None)
-settings.register_profile("fuzz", deadline=None)
+settings.register_profile("ci", max_examples=100, deadline=None)
+settings.register_profile("fuzz", max_examples=2000, deadline=None)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))

@@ -56,8 +56,9 @@ def test_spec_frame_not_in_urdf_lists_close_matches(tmp_path: Path) -> None:
     err = info.value
     assert err.frame == "atach_2"
     assert err.matches[0] == "attach_2"
+    # The spec's file and the line of the cable's [[cables]] table come first.
     assert str(err).startswith(
-        "bad: cable 'c2': frame 'atach_2' is not in the model; close matches:"
+        f"{spec}:8: bad: cable 'c2': frame 'atach_2' is not in the model; close matches:"
     )
     assert "attach_2" in str(err)
 

@@ -17,13 +17,16 @@ TWO_LINK = """<?xml version="1.0"?>
   </joint>
   <link name="link1">
     <inertial><origin xyz="0.5 0 0"/><mass value="1"/>
-      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0.0833"/></inertial>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0.0833" iyz="0" izz="0.0833"/></inertial>
   </link>
   <joint name="j1" type="revolute">
     <parent link="base"/><child link="link1"/><axis xyz="0 0 1"/>
     <limit lower="-3" upper="3" effort="10" velocity="10"/>
   </joint>
-  <link name="link2"/>
+  <link name="link2">
+    <inertial><origin xyz="0.5 0 0"/><mass value="1"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0.0833" iyz="0" izz="0.0833"/></inertial>
+  </link>
   <joint name="j2" type="revolute">
     <parent link="link1"/><child link="link2"/><origin xyz="1 0 0"/><axis xyz="0 0 1"/>
     <limit lower="-3" upper="3" effort="10" velocity="10"/>
@@ -68,8 +71,9 @@ def test_inline_urdf_without_cables_has_empty_cable_arrays() -> None:
     assert robot.num_cables == 0
     assert robot.cable_lengths(np.zeros(2)).shape == (0,)
     assert robot.cable_jacobian(np.zeros((3, 2))).shape == (3, 0, 2)
-    # Point mass-free rod on joint 1: M[0, 0] = I_zz + m (L/2)^2 about the joint axis.
-    assert robot.mass_matrix(np.zeros(2))[0, 0] == pytest.approx(0.0833 + 0.25)
+    # Two thin rods (m = 1 kg, L = 1 m) stretched out along x: about joint 1,
+    # M[0, 0] = I_zz + m (L/2)^2 + I_zz + m (3L/2)^2.
+    assert robot.mass_matrix(np.zeros(2))[0, 0] == pytest.approx(0.0833 + 0.25 + 0.0833 + 2.25)
 
 
 def test_example_robot_data_ur5() -> None:

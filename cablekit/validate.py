@@ -1,0 +1,150 @@
+"""Validation of numeric arguments: tolerances, iteration counts, limits, work estimates.
+
+Every check returns the value as a plain Python number and raises a
+:class:`~cablekit.errors.CablekitError` whose message names the argument, its
+value and the valid range. ``error`` picks the error class; it is called as
+``error(name, value, valid)`` (the signature of
+:class:`~cablekit.errors.ArgumentError`, :class:`~cablekit.errors.TrajectoryError`
+and :class:`~cablekit.errors.AdmittanceError`).
+"""
+
+from __future__ import annotations
+
+import math
+import operator
+from collections.abc import Callable
+
+from cablekit.errors import ArgumentError, CablekitError, WorkTooLargeError
+
+__all__ = [
+    "MAX_WORK_BYTES",
+    "MAX_WORK_SAMPLES",
+    "check_work",
+    "finite",
+    "iterations",
+    "nonnegative",
+    "positive",
+    "tolerance",
+]
+
+ErrorFactory = Callable[[str, object, str], CablekitError]
+
+#: Largest number of samples a planner allocates [-].
+MAX_WORK_SAMPLES = 10_000_000
+#: Largest memory a planner allocates [bytes] (1 GB).
+MAX_WORK_BYTES = 1_000_000_000
+
+
+def _number(name: str, value: object, valid: str, error: ErrorFactory) -> float:
+    if isinstance(value, bool):
+        raise error(name, value, valid)
+    try:
+        return float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise error(name, value, valid) from None
+
+
+def _unit(unit: str) -> str:
+    return f" [{unit}]" if unit else ""
+
+
+def finite(name: str, value: object, unit: str = "", error: ErrorFactory = ArgumentError) -> float:
+    """``value`` as a float, which must be a finite number."""
+    valid = f"a finite number{_unit(unit)}"
+    x = _number(name, value, valid, error)
+    if not math.isfinite(x):
+        raise error(name, value, valid)
+    return x
+
+
+def positive(
+    name: str, value: object, unit: str = "", error: ErrorFactory = ArgumentError
+) -> float:
+    """``value`` as a float, which must be finite and > 0."""
+    valid = f"a finite number > 0{_unit(unit)}"
+    x = _number(name, value, valid, error)
+    if not (math.isfinite(x) and x > 0.0):
+        raise error(name, value, valid)
+    return x
+
+
+def nonnegative(
+    name: str, value: object, unit: str = "", error: ErrorFactory = ArgumentError
+) -> float:
+    """``value`` as a float, which must be finite and >= 0."""
+    valid = f"a finite number >= 0{_unit(unit)}"
+    x = _number(name, value, valid, error)
+    if not (math.isfinite(x) and x >= 0.0):
+        raise error(name, value, valid)
+    return x
+
+
+def tolerance(
+    name: str, value: object, unit: str = "", error: ErrorFactory = ArgumentError
+) -> float:
+    """A convergence tolerance: finite and > 0."""
+    return positive(name, value, unit, error)
+
+
+def iterations(
+    name: str,
+    value: object,
+    minimum: int = 1,
+    maximum: int = 10_000_000,
+    error: ErrorFactory = ArgumentError,
+) -> int:
+    """An iteration count: an integer with ``minimum <= value <= maximum``."""
+    valid = f"an integer in [{minimum}, {maximum}]"
+    if isinstance(value, bool):
+        raise error(name, value, valid)
+    try:
+        count = operator.index(value)  # type: ignore[arg-type]
+    except TypeError:
+        x = _number(name, value, valid, error)
+        if not (math.isfinite(x) and x == int(x)):
+            raise error(name, value, valid) from None
+        count = int(x)
+    if not minimum <= count <= maximum:
+        raise error(name, value, valid)
+    return count
+
+
+def check_work(
+    what: str,
+    samples: float,
+    channels: int = 1,
+    bytes_per_value: int = 8,
+    arrays: int = 1,
+    max_samples: float = MAX_WORK_SAMPLES,
+    max_bytes: float = MAX_WORK_BYTES,
+    hint: str = "",
+) -> None:
+    """Refuse work of ``samples`` x ``channels`` values before allocating it.
+
+    Args:
+        what: The request, in words (``"plan_arm_move: the move"``).
+        samples: Estimated samples (e.g. duration / dt) [-]; NaN counts as too many.
+        channels: Values per sample (cables, axes; for the memory) [-].
+        bytes_per_value: Bytes per value [bytes].
+        arrays: Arrays of that size allocated [-].
+        max_samples: Largest number of samples allowed [-].
+        max_bytes: Largest memory allowed [bytes].
+        hint: What to change, appended to the message.
+
+    Raises:
+        WorkTooLargeError: The estimate is above a limit (or not a number).
+    """
+    values = float(samples) * max(1, channels)
+    memory = values * bytes_per_value * max(1, arrays)
+    if float(samples) <= max_samples and memory <= max_bytes:
+        return
+    more = f"; {hint}" if hint else ""
+    raise WorkTooLargeError(
+        "samples",
+        float(samples),
+        f"at most {max_samples:.3g} samples and {max_bytes / 1e9:.3g} GB; the estimate is "
+        f"{float(samples):.3g} samples of {channels} values, {memory / 1e9:.3g} GB{more}",
+        samples=float(samples),
+        memory=memory,
+        context=what,
+    )

@@ -1,16 +1,30 @@
-"""The ``cablekit`` command line; subcommands live in :mod:`cablekit.commands`."""
+"""The ``cablekit`` command line; subcommands live in :mod:`cablekit.commands`.
+
+Exit codes: 0 success; 1 a check or a limit failed (``hw selftest``, ``plan
+arm``); 2 bad input or a failure reading or writing a file (one line
+``cablekit: error: ...`` on stderr, argparse's usage errors too); 130
+interrupted (Ctrl-C, one line ``cablekit: interrupted``); 141 (128 + SIGPIPE,
+as a shell reports a command killed by the signal) when the reader of stdout
+went away (``cablekit hw monitor | head -1``), silently. ``-v``/``--verbose``
+prints the traceback above the error line.
+"""
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
+import traceback
 from collections.abc import Sequence
 
-from cablekit.commands import COMMANDS
-from cablekit.errors import CablekitError
+from cablekit.commands import COMMANDS, describe
 
-__all__ = ["build_parser", "main"]
+__all__ = ["EXIT_ERROR", "EXIT_INTERRUPTED", "EXIT_PIPE", "build_parser", "main"]
+
+EXIT_ERROR = 2  #: bad input, unreadable or unwritable file
+EXIT_INTERRUPTED = 130  #: Ctrl-C (128 + SIGINT)
+EXIT_PIPE = 141  #: stdout closed by its reader (128 + SIGPIPE)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -18,6 +32,11 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="cablekit",
         description="Model, analyse and drive cable-driven robots on Pinocchio.",
+        epilog="exit codes: 0 ok, 1 a check failed, 2 bad input or file error, "
+        "130 interrupted, 141 stdout closed",
+    )
+    parser.add_argument(
+        "-v", "--verbose", action="store_true", help="print the traceback of an error"
     )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name in COMMANDS:
@@ -25,14 +44,39 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _silence_stdout() -> None:
+    """Point stdout at /dev/null so that the interpreter's final flush cannot fail again."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError, AttributeError):  # stdout replaced (tests) or already gone
+        pass
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``cablekit`` console script; errors exit with code 2."""
+    """Entry point of the ``cablekit`` console script; returns the exit code (module docstring).
+
+    Every exception of a run becomes one ``cablekit: error: ...`` line and
+    exit code 2 (with ``-v`` the traceback first); argparse's usage errors
+    exit 2 through ``SystemExit`` as usual.
+    """
     args = build_parser().parse_args(argv)
     try:
         return int(args.run(args))
-    except CablekitError as exc:
-        print(f"cablekit: error: {exc}", file=sys.stderr)
-        return 2
+    except KeyboardInterrupt:
+        if args.verbose:
+            traceback.print_exc()
+        print("cablekit: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except BrokenPipeError:
+        _silence_stdout()
+        return EXIT_PIPE
+    except Exception as exc:  # the one place that turns any failure into an exit code
+        if args.verbose:
+            traceback.print_exc()
+        print(f"cablekit: error: {describe(exc)}", file=sys.stderr)
+        return EXIT_ERROR
 
 
 if __name__ == "__main__":

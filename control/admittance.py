@@ -139,7 +139,8 @@ class Admittance:
         otherwise stay in the state until :meth:`reset`).
 
         Raises:
-            AdmittanceError: A non-finite force error, or a shape that changed.
+            AdmittanceError: A non-finite force error, one whose displacement
+                would overflow, or a shape that changed.
         """
         if isinstance(force_error, float | int) and not isinstance(force_error, bool):
             f: Value = float(force_error)
@@ -152,8 +153,16 @@ class Admittance:
             self._check_shape(f.shape)
             if f.ndim == 0:
                 f = float(f)
-        drive = self._t2 * (f + 2.0 * self._f1 + self._f2)
-        e = (drive - self.w2 * self._e1 - self.w3 * self._e2) / self.w1
+        with np.errstate(over="ignore", invalid="ignore"):
+            drive = self._t2 * (f + 2.0 * self._f1 + self._f2)
+            e = (drive - self.w2 * self._e1 - self.w3 * self._e2) / self.w1
+        if not np.isfinite(e).all():
+            raise AdmittanceError(
+                "force_error [N]",
+                f,
+                "a force error whose displacement stays finite for these M, D, K, dt "
+                "(this one overflows; state unchanged)",
+            )
         self._f2, self._f1 = self._f1, f
         self._e2, self._e1 = self._e1, e
         return e

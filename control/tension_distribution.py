@@ -82,6 +82,15 @@ _OSQP_SETTINGS: dict[str, float | int | bool] = {
     "rho": OSQP_RHO,
 }
 
+#: Settings of the one retry after a stall (statuses in _OSQP_RETRY_ON): a
+#: smaller initial step and a slower rho adaptation.
+_OSQP_RETRY: dict[str, float | int | bool] = {
+    **_OSQP_SETTINGS,
+    "rho": 0.01,
+    "adaptive_rho_interval": 50,
+}
+_OSQP_RETRY_ON = ("maximum iterations reached", "solved inaccurate", "run time limit reached")
+
 #: OSQP's error codes (``OSQPException.args[0]``), from osqp's ``osqp_error_type``.
 _OSQP_ERRORS = {
     1: "data validation",
@@ -560,6 +569,12 @@ class TensionDistributor:
         for i in np.flatnonzero(~done & (m > k)):
             start = None if starts is None else starts[i]
             ti, status[int(i)] = self._osqp(Ws[i], ws[i], lo[i], hi[i], start)
+            if ti is None and status[int(i)] in _OSQP_RETRY_ON:
+                # a rare ADMM stall: once more with another step-size schedule
+                # (a fresh problem, so nothing carries over to other samples)
+                ti, status[int(i)] = self._osqp(
+                    Ws[i], ws[i], lo[i], hi[i], start, settings=_OSQP_RETRY
+                )
             if ti is not None:
                 t[i] = ti
                 done[i] = True
@@ -680,8 +695,11 @@ class TensionDistributor:
         lo: FloatArray,
         hi: FloatArray,
         start: FloatArray | None,
+        settings: dict[str, float | int | bool] | None = None,
     ) -> tuple[FloatArray | None, str]:
         """One OSQP solve, polished exactly; the tensions (None if it fails) and a status.
+
+        ``settings`` (other than the default) solve on a fresh OSQP problem.
 
         The QP is posed in the null space of W, the usual form for cable
         robots: with s = D^(1/2) t, the minimum-norm particular solution s0 and
@@ -716,7 +734,7 @@ class TensionDistributor:
         if start is not None and np.isfinite(start).all():
             x0 = A.T @ (self.weights * (start - t0))
         try:
-            solver = self._solvers.get(dim)
+            solver = self._solvers.get(dim) if settings is None else None
             if solver is None:
                 solver = osqp.OSQP()
                 solver.setup(
@@ -725,9 +743,10 @@ class TensionDistributor:
                     self._dense_csc(A_rows),
                     lower,
                     upper,
-                    **_OSQP_SETTINGS,
+                    **(_OSQP_SETTINGS if settings is None else settings),
                 )
-                self._solvers[dim] = solver
+                if settings is None:
+                    self._solvers[dim] = solver
             else:
                 # column-major values of the dense pattern set up by _dense_csc
                 solver.update(Ax=A_rows.T.ravel(), l=lower, u=upper)

@@ -226,9 +226,7 @@ class CableRobot:
         group = {j: g for g, j in enumerate(self._moving_joints)}
         self._moving_frames = np.array([k for k, j in enumerate(parents) if j > 0], dtype=int)
         self._fixed_frames = np.array([k for k, j in enumerate(parents) if j == 0], dtype=int)
-        self._moving_group = np.array(
-            [group[j] for j in parents if j > 0], dtype=int
-        )
+        self._moving_group = np.array([group[j] for j in parents if j > 0], dtype=int)
         self._moving_offset = offsets[self._moving_frames].reshape(-1, 3)
         # frames of the universe: their placement is already in the world frame
         self._fixed_position = offsets[self._fixed_frames].reshape(-1, 3)

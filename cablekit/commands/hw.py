@@ -23,6 +23,7 @@ from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from typing import TYPE_CHECKING, NamedTuple
 
+from cablekit.commands import finite
 from cablekit.errors import HardwareError
 
 if TYPE_CHECKING:
@@ -35,6 +36,9 @@ __all__ = ["Check", "Drives", "open_drives", "register", "selftest"]
 
 INTERFACES = ("virtual", "socketcan")
 DT = 1e-3  #: [s] the drives' feedback period
+MAX_SELFTEST = 3600.0  #: [s] longest ``--duration`` of ``hw selftest``
+MAX_MONITOR = 86400.0  #: [s] longest ``--duration`` of ``hw monitor``
+MAX_RATE = 1.0 / DT  #: [lines/s] ``hw monitor --rate``: at most one line per feedback sample
 _channels = itertools.count()
 
 
@@ -104,12 +108,19 @@ def selftest(drives: Drives, current: float = 0.5, duration: float = 0.2) -> lis
     Args:
         drives: The open drives.
         current: Test current [A] (0 < current <= 10).
-        duration: How long the current is applied [s].
+        duration: How long the current is applied [s] (0 < duration <= :data:`MAX_SELFTEST`).
+
+    Raises:
+        HardwareError: ``current`` or ``duration`` out of range (NaN included).
     """
     from cablekit.hardware.c610 import MAX_CURRENT
 
     if not 0 < current <= MAX_CURRENT:
         raise HardwareError(f"test current {current!r} A; valid: 0 < current <= {MAX_CURRENT:g}")
+    if not 0 < duration <= MAX_SELFTEST:
+        raise HardwareError(
+            f"--duration {duration!r} s is not valid; valid: 0 < duration <= {MAX_SELFTEST:g} s"
+        )
     motors, tick = drives.motors, drives.tick
     checks: list[Check] = []
     ids = motors.esc_ids
@@ -171,6 +182,7 @@ def _zero_check(drives: Drives) -> Check:
 
 
 def _run_selftest(args: argparse.Namespace) -> int:
+    finite(args.duration, "--duration", f"0 < s <= {MAX_SELFTEST:g} s", 0.0, MAX_SELFTEST)
     with open_drives(args.interface, args.channel, args.esc) as drives:
         checks = selftest(drives, args.current, args.duration)
     where = f"{args.interface}" + (f" {args.channel}" if args.channel else " (C610 emulator)")
@@ -185,8 +197,8 @@ def _run_selftest(args: argparse.Namespace) -> int:
 def _run_monitor(args: argparse.Namespace) -> int:
     from cablekit.hardware.c610 import MAX_CURRENT
 
-    if not args.duration > 0 or not args.rate > 0:
-        raise HardwareError("--duration and --rate must be > 0")
+    finite(args.duration, "--duration", f"0 < s <= {MAX_MONITOR:g} s", 0.0, MAX_MONITOR)
+    finite(args.rate, "--rate", f"0 < lines/s <= {MAX_RATE:g}", 0.0, MAX_RATE)
     if not abs(args.current) <= MAX_CURRENT:
         raise HardwareError(f"--current {args.current!r} A; valid: -10..10 A")
     if args.current and args.interface != "virtual":
@@ -253,7 +265,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     _bus_options(test)
     test.add_argument("--current", type=float, default=0.5, help="test current [A] (default 0.5)")
     test.add_argument(
-        "--duration", type=float, default=0.2, help="how long it is applied [s] (default 0.2)"
+        "--duration",
+        type=float,
+        default=0.2,
+        help=f"how long it is applied [s] (default 0.2, at most {MAX_SELFTEST:g})",
     )
     test.set_defaults(run=_run_selftest)
     mon = sub.add_parser(
@@ -262,8 +277,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Print the drives' decoded feedback at --rate lines per second.",
     )
     _bus_options(mon)
-    mon.add_argument("--duration", type=float, default=1.0, help="how long [s] (default 1)")
-    mon.add_argument("--rate", type=float, default=10.0, help="lines per second (default 10)")
+    mon.add_argument(
+        "--duration",
+        type=float,
+        default=1.0,
+        help=f"how long [s] (default 1, at most {MAX_MONITOR:g})",
+    )
+    mon.add_argument(
+        "--rate",
+        type=float,
+        default=10.0,
+        help=f"lines per second (default 10, at most {MAX_RATE:g})",
+    )
     mon.add_argument(
         "--current",
         type=float,

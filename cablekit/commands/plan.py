@@ -9,10 +9,12 @@ cable and motor profiles (the seed's Figs. 8, 9 and 12).
 from __future__ import annotations
 
 import argparse
+import io
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from cablekit.commands import load_robot_arg
 from cablekit.errors import CablekitError, TrajectoryError
 
 if TYPE_CHECKING:
@@ -22,7 +24,7 @@ if TYPE_CHECKING:
     from cablekit.kinematics.cable_space import ArmMove
     from cablekit.kinematics.scurve import Trajectory
 
-__all__ = ["arm_columns", "register", "write_csv"]
+__all__ = ["arm_columns", "plot_formats", "register", "write_csv"]
 
 METHODS = ("convolution", "polynomial")
 
@@ -32,18 +34,50 @@ METHODS = ("convolution", "polynomial")
 _ARM8_MAX_OUTPUT_RPM = 416.0
 
 
-def write_csv(path: str | Path, columns: dict[str, np.ndarray]) -> Path:
-    """Write equal-length columns to ``path`` (created with its parent folders)."""
-    import numpy as np
-
+def _write_file(path: str | Path, data: bytes) -> Path:
+    """Write ``data`` to ``path`` (parent folders created); every write, flush and close checked."""
     out = Path(path)
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
-        data = np.column_stack([np.asarray(c, dtype=float) for c in columns.values()])
-        np.savetxt(out, data, delimiter=",", header=",".join(columns), comments="", fmt="%.17g")
+        with out.open("wb") as handle:
+            handle.write(data)
     except OSError as exc:
-        raise CablekitError(f"cannot write {out}: {exc.strerror}") from None
+        raise CablekitError(f"cannot write {out}: {exc.strerror or exc}") from None
     return out
+
+
+def write_csv(path: str | Path, columns: dict[str, np.ndarray]) -> Path:
+    """Write equal-length columns to ``path`` (created with its parent folders).
+
+    Raises:
+        CablekitError: The file cannot be written completely (disk full, ...).
+    """
+    import numpy as np
+
+    text = io.StringIO()
+    data = np.column_stack([np.asarray(c, dtype=float) for c in columns.values()])
+    np.savetxt(text, data, delimiter=",", header=",".join(columns), comments="", fmt="%.17g")
+    return _write_file(path, text.getvalue().encode("ascii"))
+
+
+def plot_formats() -> list[str]:
+    """File extensions (without the dot) that ``--plot`` can write: matplotlib's formats."""
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    return sorted(FigureCanvasBase.get_supported_filetypes())
+
+
+def _check_plot_path(path: str | None) -> None:
+    """Refuse a ``--plot`` path whose extension matplotlib cannot write, before any work."""
+    if path is None:
+        return
+    suffix = Path(path).suffix.lower()
+    formats = plot_formats()
+    if suffix.lstrip(".") not in formats or not Path(path).stem:
+        raise CablekitError(
+            f"--plot {path!r}: unknown image format {suffix or '(no extension)'!r}; "
+            f"valid extensions: {', '.join('.' + f for f in formats)}"
+        )
 
 
 def _limits_line(tr: Trajectory, v: float, a: float, j: float) -> str:
@@ -59,6 +93,8 @@ def _limits_line(tr: Trajectory, v: float, a: float, j: float) -> str:
 def _run_scurve(args: argparse.Namespace) -> int:
     from cablekit.kinematics.polynomial import polynomial_s_curve
     from cablekit.kinematics.scurve import plan_s_curve, s_curve
+
+    _check_plot_path(args.plot)
 
     limits = (args.distance, args.vmax, args.amax, args.jmax, args.dt, args.amax_dec, args.jmax_dec)
     planner = s_curve if args.method == "convolution" else polynomial_s_curve
@@ -104,13 +140,12 @@ def _plot_scurve(tr: Trajectory, path: str, method: str) -> None:
 def _save(fig: Figure, path: str) -> None:
     import matplotlib.pyplot as plt
 
+    image = io.BytesIO()
     try:
-        Path(path).parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path, dpi=110)
-    except OSError as exc:
-        raise CablekitError(f"cannot write {path}: {exc.strerror}") from None
+        fig.savefig(image, format=Path(path).suffix.lstrip(".").lower(), dpi=110)
     finally:
         plt.close(fig)
+    _write_file(path, image.getvalue())
 
 
 def _configuration(text: str | None, nq: int, name: str, degrees: bool) -> np.ndarray:
@@ -163,9 +198,9 @@ def _run_arm(args: argparse.Namespace) -> int:
     import numpy as np
 
     from cablekit.kinematics.cable_space import ARM8_ACTUATION, plan_arm_move
-    from cablekit.robots import load_robot
 
-    robot = load_robot(args.robot)
+    _check_plot_path(args.plot)
+    robot = load_robot_arg(args.robot)
     if not robot.num_cables:
         raise TrajectoryError("robot", args.robot, "a robot with cables (e.g. arm8)")
     q0 = _configuration(args.from_, robot.nq, "--from", args.degrees)
@@ -238,7 +273,9 @@ def _limit_options(
     parser.add_argument("--jmax-dec", type=float, default=None, help="jerk limit when decelerating")
     parser.add_argument("--dt", type=float, default=1e-3, help="sample period [s] (default 1e-3)")
     parser.add_argument("--csv", required=True, help="output CSV file")
-    parser.add_argument("--plot", default=None, help="also write a PNG plot")
+    parser.add_argument(
+        "--plot", default=None, help="also write a plot (.png, .pdf, .svg, ...: by extension)"
+    )
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

@@ -26,8 +26,12 @@ def _snapshot(out: Path) -> dict[str, float]:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from cablekit.commands import describe
+    from cablekit.reproduce.files import write_text
     from cablekit.reproduce.report import StudyResult, write_report
 
+    if not args.out.strip():
+        raise CablekitError("--out is empty; give the output folder, e.g. --out results")
     out = Path(args.out)
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -51,15 +55,12 @@ def _run(args: argparse.Namespace) -> int:
         before = _snapshot(out)
         try:
             summary = run_study(name, out, plots=not args.no_plots)
-        except CablekitError as exc:
+        except (CablekitError, OSError) as exc:
             failed.append(name)
-            summary = f"FAILED: {exc}"
+            summary = f"FAILED: {describe(exc)}"
         seconds = time.perf_counter() - t0
         summary_file = f"summary_{name}.txt"
-        try:
-            (out / summary_file).write_text(summary + "\n", encoding="utf-8")
-        except OSError as exc:
-            raise CablekitError(f"cannot write {out / summary_file}: {exc.strerror}") from None
+        write_text(out / summary_file, summary + "\n")
         after = _snapshot(out)
         files = tuple(f for f, m in after.items() if before.get(f) != m and f != summary_file)
         results.append(

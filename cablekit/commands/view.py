@@ -6,6 +6,7 @@ import argparse
 import time
 from pathlib import Path
 
+from cablekit.commands import load_robot_arg
 from cablekit.errors import UnknownRobotError, ViewerError
 
 __all__ = ["ROBOTS", "register"]
@@ -25,10 +26,9 @@ def _robot_name(name: str) -> str:
 def _run(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from cablekit.robots import load_robot
     from cablekit.viz.scenes import arm_scene, platform_scene, read_trajectory_csv
 
-    robot = load_robot(_robot_name(args.robot))
+    robot = load_robot_arg(_robot_name(args.robot))
     out = Path(args.html)
     if out.is_dir():
         raise ViewerError("--html names a folder; give a file path such as scene.html", out)
@@ -42,6 +42,14 @@ def _run(args: argparse.Namespace) -> int:
                 f"--q has {q.size} values; {robot.name} needs nq = {robot.nq} "
                 f"({', '.join(robot.joint_names)})"
             )
+        lower, upper = robot.model.lowerPositionLimit, robot.model.upperPositionLimit
+        outside = [
+            f"{name} = {value:g} (limits {lo:g}..{hi:g})"
+            for name, value, lo, hi in zip(robot.joint_names, q, lower, upper)
+            if not lo <= value <= hi
+        ]
+        if outside:
+            raise ViewerError(f"--q outside the joint limits or not finite: {', '.join(outside)}")
     trajectory = None if args.trajectory is None else read_trajectory_csv(args.trajectory, robot)
     if robot.name == "arm8":
         viewer = arm_scene(q, trajectory, robot=robot, serve=args.serve)

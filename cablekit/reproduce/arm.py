@@ -33,6 +33,7 @@ from cablekit.control.stiffness_planning import (
     stiffness_map,
 )
 from cablekit.kinematics.cable_space import ArmMove, plan_arm_move
+from cablekit.reproduce.files import atomic_write, save_figure
 from cablekit.robots import CableRobot, load_robot
 
 DESCRIPTION = "seed 002: arm8 IK (placo), stiffness map over 24 control points, weight test"
@@ -54,7 +55,7 @@ MOVE_DT = 5e-3
 
 
 def _write_csv(path: Path, header: list[str], rows: list[list[object]]) -> None:
-    with path.open("w", newline="") as fh:
+    with atomic_write(path) as fh:
         writer = csv.writer(fh)
         writer.writerow(header)
         writer.writerows(rows)
@@ -80,7 +81,7 @@ def _write_move(path: Path, move: ArmMove) -> None:
     header += [f"motor_angle{i}" for i in range(1, m + 1)]
     header += [f"motor_rpm{i}" for i in range(1, m + 1)]
     data = np.column_stack([c.t, c.displacement, c.velocity, c.motor_angle, c.motor_rpm])
-    with path.open("w", newline="") as fh:
+    with atomic_write(path) as fh:
         fh.write(",".join(header) + "\n")
         np.savetxt(fh, data, delimiter=",", fmt="%.9g")
 
@@ -182,8 +183,7 @@ def _plots(
     ax.set_title(f"arm8 stiffness per control point (best N = {smap.best + 1})")
     fig.legend(loc="lower center", ncol=4, fontsize=8)
     fig.tight_layout(rect=(0, 0.08, 1, 1))
-    fig.savefig(out / "arm_stiffness_vs_N.png", dpi=110)
-    plt.close(fig)
+    save_figure(fig, out / "arm_stiffness_vs_N.png", dpi=110)
     files.append("arm_stiffness_vs_N.png")
 
     # Control-point map: a ring around the elbow in its y-z plane, coloured by trace K_t.
@@ -207,8 +207,7 @@ def _plots(
     ax.set_title("trace K_t over the control circle (elbow y-z plane)")
     fig.colorbar(mesh, label="trace K_t [N/m]")
     fig.tight_layout()
-    fig.savefig(out / "arm_stiffness_contour.png", dpi=110)
-    plt.close(fig)
+    save_figure(fig, out / "arm_stiffness_contour.png", dpi=110)
     files.append("arm_stiffness_contour.png")
 
     fig = plt.figure(figsize=(7, 5.5))
@@ -228,8 +227,7 @@ def _plots(
     fig.colorbar(plt.cm.ScalarMappable(norm=norm, cmap=cmap), ax=ax3, label="trace K_t [N/m]")
     ax3.legend(loc="upper left")
     fig.tight_layout()
-    fig.savefig(out / "arm_configurations.png", dpi=110)
-    plt.close(fig)
+    save_figure(fig, out / "arm_configurations.png", dpi=110)
     files.append("arm_configurations.png")
 
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))
@@ -251,8 +249,7 @@ def _plots(
     axes[1].legend(fontsize=8)
     fig.suptitle("virtual weight test")
     fig.tight_layout()
-    fig.savefig(out / "arm_weight_test.png", dpi=110)
-    plt.close(fig)
+    save_figure(fig, out / "arm_weight_test.png", dpi=110)
     files.append("arm_weight_test.png")
 
     c = move.cables
@@ -266,8 +263,7 @@ def _plots(
     axes[0].legend(ncol=4, fontsize=7)
     axes[0].set_title("move q = 0 -> best configuration: cable space (seed Fig. 8-9)")
     fig.tight_layout()
-    fig.savefig(out / "arm_cable_space.png", dpi=110)
-    plt.close(fig)
+    save_figure(fig, out / "arm_cable_space.png", dpi=110)
     files.append("arm_cable_space.png")
     return files
 

@@ -23,6 +23,7 @@ from numpy.typing import NDArray
 
 from cablekit.control.inverse_dynamics import InverseDynamicsResult, inverse_dynamics
 from cablekit.kinematics.cables import Catenary
+from cablekit.reproduce.files import atomic_write, save_figure, write_text
 from cablekit.robots import load_robot
 
 DESCRIPTION = "seed 000: cdpr6 inverse dynamics, straight vs catenary cables (+ cogiro8)"
@@ -102,7 +103,7 @@ def _write_csv(
             cat.lengths,
         ]
     )
-    with path.open("w", newline="") as f:
+    with atomic_write(path) as f:
         writer = csv.writer(f)
         writer.writerow(_columns(m))
         writer.writerows([f"{x:.12g}" for x in row] for row in table)
@@ -209,7 +210,7 @@ def _plots(
     def save(fig: Figure, name: str) -> None:
         FigureCanvasAgg(fig)
         fig.tight_layout()
-        fig.savefig(out / name, dpi=90)
+        save_figure(fig, out / name, dpi=90)
         written.append(name)
 
     fig = Figure(figsize=(10, 4))
@@ -310,7 +311,7 @@ def _cogiro(out: Path, plots: bool) -> list[str]:
         ax2.plot(t, cat.tensions - st.tensions)
         ax2.set(xlabel="t [s]", ylabel="Tc - T [N]", title="cogiro8: catenary - straight")
         fig.tight_layout()
-        fig.savefig(out / "cogiro_circle.png", dpi=90)
+        save_figure(fig, out / "cogiro_circle.png", dpi=90)
     return lines
 
 
@@ -325,7 +326,7 @@ def run(out: Path, plots: bool = True) -> str:
     data, lines = _summarise(st, cat)
     cogiro_lines = _cogiro(out, plots)
     data["cogiro8"] = cogiro_lines
-    (out / "cdpr_summary.json").write_text(json.dumps(data, indent=2) + "\n")
+    write_text(out / "cdpr_summary.json", json.dumps(data, indent=2) + "\n")
     if plots:
         model = Catenary.from_cables(robot.cables)
         ends = robot.route_points(q[0])

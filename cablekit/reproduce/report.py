@@ -18,7 +18,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import NamedTuple
 
-from cablekit.errors import ViewerError
+from cablekit.errors import CablekitError, ViewerError
+from cablekit.reproduce.files import write_text
 from cablekit.viz.static_html import EmbeddedScene, read_embedded, scene_page
 
 __all__ = ["REPORT_NAME", "StudyResult", "write_report"]
@@ -167,7 +168,7 @@ def write_report(out: Path, results: Sequence[StudyResult], seconds: float) -> P
         scene_height="520px",
     )
     try:
-        report.write_text(page, encoding="utf-8")
-    except OSError as exc:
-        raise ViewerError(f"cannot write the report: {exc.strerror}", report) from None
+        write_text(report, page)
+    except CablekitError as exc:
+        raise ViewerError(f"cannot write the report: {exc}", report) from None
     return report

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from cablekit.commands.info import robot_summary
+from cablekit.reproduce.files import write_text
 from cablekit.robots import BUNDLED_ROBOTS, load_robot
 
 DESCRIPTION = "summaries of the bundled robots"
@@ -13,5 +14,5 @@ DESCRIPTION = "summaries of the bundled robots"
 def run(out: Path, plots: bool = True) -> str:
     """Write ``out/robots.txt`` and return its text."""
     text = "\n".join(robot_summary(load_robot(name)) for name in BUNDLED_ROBOTS)
-    (out / "robots.txt").write_text(text + "\n")
+    write_text(out / "robots.txt", text + "\n")
     return text

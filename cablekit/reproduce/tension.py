@@ -20,6 +20,10 @@ error (no steady-state offset).
 
 Writes ``tension_hold.csv`` (``t,f_ref,f_meas,disturbance``),
 ``tension_steps.csv`` (``t,f_ref,f_meas``) and, with plots, a PNG beside each.
+The rows reach the disk while the loop runs (``<name>.csv.part``, flushed
+every :data:`FLUSH_EVERY` samples) and the file takes its name when the
+experiment ends, so a killed run keeps the finished experiments and the
+rows so far of the current one.
 ``f_meas`` is the sensor reading the loop used; the summary also gives the
 error of the true (noise-free) tension of the simulated cable.
 """
@@ -28,9 +32,9 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import NamedTuple
+from typing import IO, Any, NamedTuple
 
 import numpy as np
 
@@ -38,6 +42,7 @@ from cablekit.control.admittance import Admittance
 from cablekit.errors import CablekitError
 from cablekit.hardware.loop import LoopStatus, TensionInput, TensionLoop
 from cablekit.hardware.plant import CableRig, arm8_cable_stiffness
+from cablekit.reproduce.files import atomic_write, save_figure
 
 DESCRIPTION = "seed 002: tension hold and steps, admittance loop on the emulated C610 (1 kHz)"
 
@@ -57,6 +62,13 @@ PUSHES = ((2.0, 2.5, +PUSH), (3.5, 4.0, -PUSH))  #: (start [s], end [s], force [
 HOLD_DURATION = 5.0  #: [s]
 STEP_LEVELS = (4, 5, 6, 7, 8, 9, 10, 9, 8, 7, 6, 5, 4)  #: [N]
 STEP_PERIOD = 0.5  #: [s] per level
+FLUSH_EVERY = 500  #: samples per block written (and flushed) to the CSV file
+FMT = "%.10g"  #: number format of the CSV files
+
+
+#: A sink of samples: called with a (6, k) block of :class:`Run` columns (t, f_ref, f_meas,
+#: f_true, disturbance, current) as the loop produces them.
+Sink = Callable[[np.ndarray], None]
 
 
 class Run(NamedTuple):
@@ -94,11 +106,17 @@ def simulate(
     duration: float,
     slack: float,
     seed: int,
+    sink: Sink | None = None,
 ) -> Run:
-    """Run the loop on a fresh rig; ``reference``/``disturbance`` map t [s] -> N."""
+    """Run the loop on a fresh rig; ``reference``/``disturbance`` map t [s] -> N.
+
+    ``sink`` (optional) receives the samples in blocks of :data:`FLUSH_EVERY`
+    while the loop runs (see :func:`csv_sink`).
+    """
     k = arm8_cable_stiffness(CABLE)
     n = int(round(duration / DT))
     cols = np.zeros((6, n))
+    written = 0  # samples given to the sink
     with CableRig(k, slack, noise=NOISE, resolution=RESOLUTION, seed=seed, name=CABLE) as rig:
         start = time.perf_counter()
         with TensionLoop(rig.motors, rig.sensor, admittance(k)) as loop:
@@ -117,6 +135,9 @@ def simulate(
                     rig.plant.disturbance,
                     out.current,
                 )
+                if sink is not None and (i + 1 - written == FLUSH_EVERY or i == n - 1):
+                    sink(cols[:, written : i + 1])
+                    written = i + 1
         seconds = time.perf_counter() - start
     return Run(cols[0], cols[1], cols[2], cols[3], cols[4], cols[5], seconds)
 
@@ -132,9 +153,36 @@ def _settle_time(t: np.ndarray, error: np.ndarray, t0: float, t1: float, band: f
     return float(t[window][outside[-1] + 1] - t0)
 
 
-def _write(path: Path, columns: dict[str, np.ndarray]) -> None:
-    data = np.column_stack(list(columns.values()))
-    np.savetxt(path, data, delimiter=",", header=",".join(columns), comments="", fmt="%.10g")
+def csv_sink(handle: IO[Any], columns: Sequence[str]) -> Sink:
+    """A :data:`Sink` writing ``columns`` (names of :class:`Run` fields) to ``handle``, flushed.
+
+    The header is written at once; each block is written and flushed as it comes.
+    """
+    index = [Run._fields.index(c) for c in columns]
+    handle.write(",".join(columns) + "\n")
+    handle.flush()
+
+    def sink(block: np.ndarray) -> None:
+        np.savetxt(handle, block[index].T, delimiter=",", fmt=FMT)
+        handle.flush()
+
+    return sink
+
+
+def _experiment(
+    path: Path,
+    columns: Sequence[str],
+    reference: Callable[[float], float],
+    disturbance: Callable[[float], float],
+    duration: float,
+    slack: float,
+    seed: int,
+) -> Run:
+    """:func:`simulate` with its samples streamed into ``path`` (which appears at the end)."""
+    with atomic_write(path) as handle:
+        return simulate(
+            reference, disturbance, duration, slack, seed, sink=csv_sink(handle, columns)
+        )
 
 
 def _plot(out: Path, hold: Run, steps: Run) -> list[str]:
@@ -167,8 +215,7 @@ def _plot(out: Path, hold: Run, steps: Run) -> list[str]:
         bottom.set_ylabel("error [N] (+-0.15 N: seed band)")
         bottom.legend(loc="upper right", fontsize=8)
         fig.tight_layout()
-        fig.savefig(out / f"{name}.png", dpi=110)
-        plt.close(fig)
+        save_figure(fig, out / f"{name}.png", dpi=110)
         files.append(f"{name}.png")
     return files
 
@@ -178,14 +225,25 @@ def run(out: Path, plots: bool = True) -> str:
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     k = arm8_cable_stiffness(CABLE)
-    hold = simulate(lambda t: SEED_HOLD, _disturbance, HOLD_DURATION, SLACK, seed=1)
-    steps_duration = STEP_PERIOD * len(STEP_LEVELS)
-    steps = simulate(_step_reference, lambda t: 0.0, steps_duration, -SEED_HOLD / k, seed=2)
-    _write(
+    hold = _experiment(
         out / "tension_hold.csv",
-        {"t": hold.t, "f_ref": hold.f_ref, "f_meas": hold.f_meas, "disturbance": hold.disturbance},
+        ("t", "f_ref", "f_meas", "disturbance"),
+        lambda t: SEED_HOLD,
+        _disturbance,
+        HOLD_DURATION,
+        SLACK,
+        1,
     )
-    _write(out / "tension_steps.csv", {"t": steps.t, "f_ref": steps.f_ref, "f_meas": steps.f_meas})
+    steps_duration = STEP_PERIOD * len(STEP_LEVELS)
+    steps = _experiment(
+        out / "tension_steps.csv",
+        ("t", "f_ref", "f_meas"),
+        _step_reference,
+        lambda t: 0.0,
+        steps_duration,
+        -SEED_HOLD / k,
+        2,
+    )
     files = ["tension_hold.csv", "tension_steps.csv"]
     if plots:
         files += _plot(out, hold, steps)

@@ -179,27 +179,50 @@ def _derivatives(tr: Trajectory) -> tuple[FloatArray, FloatArray]:
     return v, np.gradient(v, tr.t, axis=0)
 
 
+def _read_rows(file: Path) -> list[tuple[int, list[str]]]:
+    """The CSV rows of ``file`` with their 1-based line numbers (blank data rows dropped)."""
+    try:
+        data = file.read_bytes()
+    except OSError as exc:
+        raise ViewerError(f"cannot read the trajectory: {exc.strerror}", file) from None
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = data[: exc.start].count(b"\n") + 1
+        raise ViewerError(
+            f"the trajectory is not UTF-8 text (byte 0x{data[exc.start]:02x}: {exc.reason}); "
+            "save it as UTF-8",
+            file,
+            line,
+        ) from None
+    reader = csv.reader(text.splitlines())
+    rows: list[tuple[int, list[str]]] = []
+    for row in reader:
+        if not rows or any(cell.strip() for cell in row):
+            rows.append((reader.line_num, row))
+    return rows
+
+
 def read_trajectory_csv(path: str | Path, robot: CableRobot) -> Trajectory:
     """Read a trajectory file for ``robot``.
 
     Platform robots need columns ``t,x,y,z,roll,pitch,yaw`` (``cdpr_circle.csv``);
     other robots need ``q1..q<nq>`` (``arm_stiffness_map.csv``), with ``t``
     optional (default one configuration per second) and tensions ``t1..t<m>``
-    optional. Other columns are ignored.
+    optional. Other columns are ignored. Every value read must be finite,
+    each configuration within the model's joint limits and each tension >= 0.
 
     Raises:
-        ViewerError: Unreadable file, missing columns, non-numeric values.
+        ViewerError: Unreadable or non-UTF-8 file, missing columns, non-numeric
+            or non-finite values, a configuration outside the joint limits, a
+            negative tension (each with ``file:line``).
     """
     file = Path(path)
-    try:
-        with file.open(newline="") as handle:
-            rows = list(csv.reader(handle))
-    except OSError as exc:
-        raise ViewerError(f"cannot read the trajectory: {exc.strerror}", file) from None
-    if not rows or not rows[0]:
+    rows = _read_rows(file)
+    if not rows or not rows[0][1]:
         raise ViewerError("the trajectory file is empty; it needs a header row", file)
-    header = [h.strip() for h in rows[0]]
-    body = [r for r in rows[1:] if any(cell.strip() for cell in r)]
+    header = [h.strip() for h in rows[0][1]]
+    body = rows[1:]
     if not body:
         raise ViewerError("the trajectory file has a header but no data rows", file)
     platform = _is_platform(robot)
@@ -220,29 +243,65 @@ def read_trajectory_csv(path: str | Path, robot: CableRobot) -> Trajectory:
     if not platform and all(c in index for c in tension_cols):
         wanted += tension_cols
     values = np.empty((len(body), len(wanted)))
-    for r, row in enumerate(body, start=2):
+    for r, (line, row) in enumerate(body):
         for k, name in enumerate(wanted):
+            cell = row[index[name]] if index[name] < len(row) else "<missing>"
             try:
-                values[r - 2, k] = float(row[index[name]])
-            except (IndexError, ValueError):
-                cell = row[index[name]] if index[name] < len(row) else "<missing>"
+                values[r, k] = float(cell)
+            except ValueError:
                 raise ViewerError(
-                    f"line {r}, column {name!r}: {cell!r} is not a number", file
+                    f"column {name!r}: {cell!r} is not a number", file, line
                 ) from None
+            if not math.isfinite(values[r, k]):
+                raise ViewerError(
+                    f"column {name!r}: {cell.strip()!r}; valid: a finite number", file, line
+                )
     col = {name: values[:, k] for k, name in enumerate(wanted)}
+    lines = [line for line, _ in body]
     if platform:
         q: FloatArray = np.zeros((len(body), robot.nq))
+        names = [""] * robot.nq
         for name, j in PLATFORM_COLUMNS.items():
             q[:, j] = col[name]
+            names[j] = name
     else:
-        q = np.stack([col[f"q{i + 1}"] for i in range(robot.nq)], axis=1)
+        names = [f"q{i + 1}" for i in range(robot.nq)]
+        q = np.stack([col[name] for name in names], axis=1)
+    _check_limits(q, robot, names, file, lines)
     t = col["t"] if "t" in col else DEFAULT_STEP * np.arange(len(body), dtype=float)
     if len(t) > 1 and np.any(np.diff(t) <= 0):
-        raise ViewerError("column 't' must increase from row to row", file)
+        r = int(np.argmax(np.diff(t) <= 0)) + 1
+        raise ViewerError("column 't' must increase from row to row", file, lines[r])
     tensions = (
         np.stack([col[c] for c in tension_cols], axis=1)
         if not platform and all(c in col for c in tension_cols)
         else None
     )
+    if tensions is not None and np.any(tensions < 0):
+        r, c = np.argwhere(tensions < 0)[0]
+        raise ViewerError(
+            f"column {tension_cols[c]!r}: tension {tensions[r, c]:g} N; valid: >= 0 "
+            "(a cable can only pull)",
+            file,
+            lines[r],
+        )
     robot.check_configuration(q)
     return Trajectory(t, q, tensions=tensions)
+
+
+def _check_limits(
+    q: FloatArray, robot: CableRobot, names: list[str], file: Path, lines: list[int]
+) -> None:
+    """Refuse configurations outside the model's joint limits (``names``: the file's columns)."""
+    lower = np.asarray(robot.model.lowerPositionLimit, dtype=float)
+    upper = np.asarray(robot.model.upperPositionLimit, dtype=float)
+    slack = 1e-9 * (1.0 + np.maximum(np.abs(lower), np.abs(upper)))  # rounding of the file
+    outside = (q < lower - slack) | (q > upper + slack)
+    if outside.any():
+        r, j = np.argwhere(outside)[0]
+        raise ViewerError(
+            f"column {names[j]!r} (joint {robot.joint_names[j]}): {q[r, j]:g} is outside "
+            f"the joint limits [{lower[j]:g}, {upper[j]:g}]",
+            file,
+            lines[r],
+        )

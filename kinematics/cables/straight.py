@@ -147,7 +147,8 @@ class Elastic(Straight):
             if not ok.all():
                 i = int(np.argmin(ok))
                 raise ConfigurationError(
-                    f"cable {self.names[i]!r}: {key} = {float(values[i])!r} is not valid; valid: {valid}"
+                    f"cable {self.names[i]!r}: {key} = {float(values[i])!r} is not valid; "
+                    f"valid: {valid}"
                 )
 
     @classmethod

@@ -83,7 +83,10 @@ def test_socketcan_without_a_bus_is_a_clean_error(capsys: pytest.CaptureFixture[
     ("argv", "message"),
     [
         (["hw", "selftest", "--current", "11"], "test current 11.0 A; valid: 0 < current <= 10"),
-        (["hw", "monitor", "--duration", "0"], "--duration and --rate must be > 0"),
+        (
+            ["hw", "monitor", "--duration", "0"],
+            "--duration 0.0 is not valid; valid: 0 < s <= 86400 s",
+        ),
     ],
 )
 def test_bad_options(argv, message, capsys: pytest.CaptureFixture[str]) -> None:

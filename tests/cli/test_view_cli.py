@@ -58,7 +58,7 @@ def test_trajectory_with_missing_columns_is_a_clear_error(tmp_path: Path, capsys
     assert code == 2 and "missing columns q3, q4, q5, q6, q7, q8 for arm8" in err
     arm_csv.write_text("q1,q2,q3,q4,q5,q6,q7,q8\n0,0,0,0,zero,0,0,0\n")
     code, _, err = run(capsys, "view", "arm", "--trajectory", str(arm_csv), "--html", "x.html")
-    assert code == 2 and "line 2, column 'q5': 'zero' is not a number" in err
+    assert code == 2 and f"{arm_csv}:2: column 'q5': 'zero' is not a number" in err
 
 
 def test_unwritable_output_is_a_clear_error(tmp_path: Path, capsys) -> None:

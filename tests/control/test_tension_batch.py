@@ -129,3 +129,17 @@ def test_vectorised_numpy_stages_are_bitwise_stable_across_batch_sizes():
             for lo_, hi_ in ((i, i + 1), (max(0, i - 5), i + 3)):
                 part = op(W[lo_:hi_], t[lo_:hi_], lam[lo_:hi_], free[lo_:hi_])
                 assert np.array_equal(part[i - lo_], full[i]), (name, i, lo_, hi_)
+
+
+def test_an_osqp_stall_is_retried():
+    """A feasible problem (LP margin 0.026) on which OSQP's first schedule stalls."""
+    m, n, k = 8, 4, 6
+    rng = np.random.default_rng(213020)
+    W = rng.normal(size=(n, k, m)) * 0.001
+    lo = rng.uniform(0.0, 500.0, (n, m))
+    hi = lo + rng.uniform(50.0, 5000.0, (n, m))
+    t_true = lo + (hi - lo) * rng.uniform(0.0, 1.0, (n, m))
+    w = np.einsum("nkm,nm->nk", W, t_true)
+    assert _lp_margin(W[2], w[2], lo[2], hi[2]) > 0.02
+    sol = TensionDistributor(m, 0.0, np.inf).solve(W[2:3], w[2:3], bounds=(lo[2:3], hi[2:3]))
+    assert sol.feasible[0], sol.reason[0]

@@ -9,7 +9,7 @@ from types import TracebackType
 
 from numpy.typing import ArrayLike
 
-from cablekit.errors import ViewerError
+from cablekit.errors import CablekitError, ViewerError
 from cablekit.robots import CableRobot
 
 __all__ = ["Viewer"]
@@ -97,13 +97,15 @@ class Viewer(abc.ABC):
         Raises:
             ViewerError: The file cannot be written (the message says why).
         """
+        from cablekit.reproduce.files import write_text
+
         target = Path(path)
         text = self.static_html()
         try:
-            target.write_text(text, encoding="utf-8")
-        except OSError as exc:
+            write_text(target, text)  # atomically: a killed run leaves no half page
+        except CablekitError as exc:
             raise ViewerError(
-                f"cannot write the scene: {exc.strerror}; give a writable file path", target
+                f"cannot write the scene: {exc}; give a writable file path", target
             ) from None
         return target
 

@@ -44,6 +44,25 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _check_numbers(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
+    """Refuse a number option whose value argparse did not convert (``--x=--`` gives [])."""
+    actions = list(parser._actions)
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in action.choices.values():
+                actions += sub._actions
+                for nested in sub._actions:
+                    if isinstance(nested, argparse._SubParsersAction):
+                        for leaf in nested.choices.values():
+                            actions += leaf._actions
+    for action in actions:
+        if action.type in (float, int) and action.nargs is None:
+            value = getattr(args, action.dest, None)
+            if isinstance(value, list):
+                option = "/".join(action.option_strings) or action.dest
+                parser.exit(2, f"cablekit: error: {option} needs a number, got '--'\n")
+
+
 def _silence_stdout() -> None:
     """Point stdout at /dev/null so that the interpreter's final flush cannot fail again."""
     try:
@@ -61,7 +80,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     exit code 2 (with ``-v`` the traceback first); argparse's usage errors
     exit 2 through ``SystemExit`` as usual.
     """
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    _check_numbers(parser, args)
     try:
         return int(args.run(args))
     except KeyboardInterrupt:

@@ -91,11 +91,16 @@ def _limits_line(tr: Trajectory, v: float, a: float, j: float) -> str:
 
 
 def _run_scurve(args: argparse.Namespace) -> int:
+    from cablekit import validate
     from cablekit.kinematics.polynomial import polynomial_s_curve
     from cablekit.kinematics.scurve import plan_s_curve, s_curve
 
     _check_plot_path(args.plot)
-
+    # argparse hands a list to a float option given "--" as its value
+    for name in ("distance", "vmax", "amax", "jmax", "dt", "amax_dec", "jmax_dec"):
+        value = getattr(args, name)
+        if value is not None:
+            setattr(args, name, validate.finite(f"--{name.replace('_', '-')}", value))
     limits = (args.distance, args.vmax, args.amax, args.jmax, args.dt, args.amax_dec, args.jmax_dec)
     planner = s_curve if args.method == "convolution" else polynomial_s_curve
     tr = planner(*limits)

@@ -270,3 +270,21 @@ def test_tension_rows_are_flushed_while_the_loop_runs(tmp_path: Path, monkeypatc
     with pytest.raises(CablekitError, match="killed mid-run"):
         tension.run(tmp_path, plots=False)
     assert seen, "rows reach the disk while the experiment runs"
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["plan", "scurve", "--distance=--", "--vmax=1", "--amax=1", "--jmax=1", "--csv=x.csv"],
+        ["hw", "selftest", "--duration=--"],
+    ],
+)
+def test_a_number_option_given_a_double_dash(argv, capsys, tmp_path, monkeypatch):
+    """argparse hands [] to a float option written --x=-- (found by make fuzz)."""
+    from cablekit.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    assert exc.value.code == 2
+    assert "needs a number" in capsys.readouterr().err

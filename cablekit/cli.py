@@ -60,7 +60,7 @@ def _check_numbers(parser: argparse.ArgumentParser, args: argparse.Namespace) ->
             value = getattr(args, action.dest, None)
             if isinstance(value, list):
                 option = "/".join(action.option_strings) or action.dest
-                parser.exit(2, f"cablekit: error: {option} needs a number, got '--'\n")
+                parser.error(f"{option} needs a number, got '--'")
 
 
 def _silence_stdout() -> None:

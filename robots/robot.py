@@ -170,6 +170,11 @@ class CableRobot:
         problem = invalid_gravity(gravity)
         if problem:
             raise ConfigurationError(f"{name or model.name}: {problem}")
+        if model.nq == 0:
+            raise ConfigurationError(
+                f"{name or model.name}: the model has no moving joint (nq = 0); a cable robot "
+                "needs at least one"
+            )
         self.model = model
         self.model.gravity.linear = np.array([0.0, 0.0, -float(gravity)])
         self.data = model.createData()
@@ -248,10 +253,20 @@ class CableRobot:
     def _initial_neutral(self, neutral: Sequence[float] | None) -> FloatArray:
         if neutral is None:
             return np.asarray(pin.neutral(self.model), dtype=float)
-        q = np.asarray(neutral, dtype=float)
+        try:
+            q = np.asarray(neutral, dtype=float)
+        except (TypeError, ValueError):
+            raise ConfigurationError(
+                f"{self.name}: neutral must be {self.model.nq} numbers, got {neutral!r}"
+            ) from None
         if q.shape != (self.model.nq,):
             raise ConfigurationError(
                 f"{self.name}: neutral has {q.size} values; the model has nq = {self.model.nq}"
+            )
+        if not np.isfinite(q).all():
+            raise ConfigurationError(
+                f"{self.name}: neutral {q.tolist()} has a non-finite value; every entry must be "
+                "finite"
             )
         return q
 

@@ -136,3 +136,14 @@ def test_platform_pose_is_one_row_of_platform_geometry(cdpr):
     np.testing.assert_array_equal(jt, geo.jacobian[0].T)
     with pytest.raises(ConfigurationError, match="one configuration"):
         cdpr.platform_pose(q[None])
+
+
+def test_a_robot_built_in_code_is_checked(cdpr):
+    import pinocchio as pin
+
+    with pytest.raises(ConfigurationError, match="nq = 0"):
+        cablekit.CableRobot(pin.Model())
+    with pytest.raises(ConfigurationError, match="non-finite"):
+        cablekit.CableRobot(cdpr.model.copy(), cdpr.cables, neutral=[np.nan] * 6)
+    with pytest.raises(ConfigurationError, match="gravity"):
+        cablekit.CableRobot(cdpr.model.copy(), cdpr.cables, gravity=-9.81)

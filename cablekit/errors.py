@@ -204,8 +204,8 @@ class StiffnessError(CablekitError, ValueError):
     """Stiffness input that makes no sense (tensions of the wrong shape or negative)."""
 
 
-class TrajectoryError(CablekitError, ValueError):
-    """Trajectory-planning input out of range (limits <= 0, NaN, dt longer than the move).
+class _RangeError(CablekitError, ValueError):
+    """A named value out of its valid range; the message says both.
 
     Attributes:
         name: The offending parameter.
@@ -219,6 +219,10 @@ class TrajectoryError(CablekitError, ValueError):
         self.valid = valid
         where = f"{context}: " if context else ""
         super().__init__(f"{where}{name} = {value!r} is not valid; valid: {valid}")
+
+
+class TrajectoryError(_RangeError):
+    """Trajectory-planning input out of range (limits <= 0, NaN, dt longer than the move)."""
 
 
 class ViewerError(_LocatedError):
@@ -292,23 +296,11 @@ class SensorError(HardwareError, ValueError):
         super().__init__(f"sensor {sensor}: {message}{hint}")
 
 
-class ArgumentError(CablekitError, ValueError):
+class ArgumentError(_RangeError):
     """A numeric argument out of its valid range (NaN, infinite, negative, too large).
 
     Raised by :mod:`cablekit.validate`.
-
-    Attributes:
-        name: The offending argument.
-        value: Its value.
-        valid: The valid range, in words.
     """
-
-    def __init__(self, name: str, value: object, valid: str, context: str = "") -> None:
-        self.name = name
-        self.value = value
-        self.valid = valid
-        where = f"{context}: " if context else ""
-        super().__init__(f"{where}{name} = {value!r} is not valid; valid: {valid}")
 
 
 class WorkTooLargeError(TrajectoryError):

@@ -18,6 +18,8 @@ import argparse
 import itertools
 import math
 import os
+import signal
+import threading
 import time
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
@@ -91,15 +93,29 @@ def open_drives(interface: str, channel: str | None, esc_ids: Sequence[int]) -> 
             bus.shutdown()
         raise HardwareError(f"cannot open {interface} channel {channel!r}: {exc}") from None
 
+    # Ctrl-C stops the run at the next sample, never inside the bus or the
+    # emulator (an exception raised while they hold a lock can leave the
+    # process blocked): the handler only records it, tick() raises it.
+    interrupted = [False]
+
+    def on_sigint(signum: int, frame: object) -> None:
+        interrupted[0] = True
+
     def tick() -> None:
+        if interrupted[0]:
+            raise KeyboardInterrupt
         if emulator is not None:
             emulator.step(DT)
 
+    in_main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGINT, on_sigint) if in_main else None
     try:
         yield Drives(C610Group(host, esc_ids, timeout=0.05), tick, emulator)
     finally:
         for bus in buses:
             bus.shutdown()
+        if in_main:
+            signal.signal(signal.SIGINT, previous)
 
 
 def selftest(drives: Drives, current: float = 0.5, duration: float = 0.2) -> list[Check]:

@@ -288,3 +288,26 @@ def test_a_number_option_given_a_double_dash(argv, capsys, tmp_path, monkeypatch
         main(argv)
     assert exc.value.code == 2
     assert "needs a number" in capsys.readouterr().err
+
+
+def test_ctrl_c_during_a_selftest_stops_it_at_once():
+    """SIGINT is handled at the next sample, never inside the bus (it once left a run blocked)."""
+    import time
+
+    for delay in (1.2, 1.7, 2.2):
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "cablekit", "hw", "selftest", "--duration", "600"],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        time.sleep(delay)
+        proc.send_signal(signal.SIGINT)
+        start = time.monotonic()
+        try:
+            _, err = proc.communicate(timeout=10)
+        finally:
+            proc.kill()
+        assert proc.returncode == 130, err
+        assert "Traceback" not in err and "interrupted" in err
+        assert time.monotonic() - start < 2.0

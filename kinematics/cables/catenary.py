@@ -360,6 +360,22 @@ def _valid_lambda(w: FloatArray, chord: FloatArray, p: FloatArray) -> BoolArray:
     return np.asarray((lam > _LAMBDA_FLOOR) & (lam < SLACK_LAMBDA))
 
 
+def _inelastic_entries(
+    span: FloatArray, rise: FloatArray, w: FloatArray, p: FloatArray
+) -> tuple[FloatArray, BoolArray, FloatArray, FloatArray, _Inelastic]:
+    """Chord, validity, p (NaN where invalid), |rise| and the inelastic catenary.
+
+    The first step of every catenary evaluation; call under ``np.errstate``
+    (invalid entries divide by zero on purpose and come out NaN).
+    """
+    chord = np.hypot(span, rise)
+    valid = _valid_lambda(w, chord, p)
+    if not valid.all():
+        p = np.where(valid, p, np.nan)
+    arise = np.abs(rise)
+    return chord, valid, p, arise, _inelastic(span, arise, chord, w, p)
+
+
 def _from_chord_tension(
     span: FloatArray,
     rise: FloatArray,
@@ -369,12 +385,7 @@ def _from_chord_tension(
 ) -> tuple[CatenaryProfile, CatenaryDerivatives, BoolArray]:
     """The core of :func:`catenary_from_chord_tension` (``inv_ea = None``: inelastic)."""
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        chord = np.hypot(span, rise)
-        valid = _valid_lambda(w, chord, p)
-        if not valid.all():
-            p = np.where(valid, p, np.nan)
-        arise = np.abs(rise)
-        c = _inelastic(span, arise, chord, w, p)
+        chord, valid, p, arise, c = _inelastic_entries(span, rise, w, p)
         H = c.horizontal
         x = (Ellipsis, None)
         zero = np.zeros(H.shape)
@@ -1028,13 +1039,8 @@ class Catenary(CableModel):
             dxy = d[..., :2]
             span = np.hypot(d[..., 0], d[..., 1])
             rise = d[..., 2]
-            chord = np.hypot(span, rise)
-            p = np.asarray(parameter, dtype=float) + np.zeros_like(chord)
-            valid = _valid_lambda(w, chord, p)
-            if not valid.all():
-                p = np.where(valid, p, np.nan)
-            arise = np.abs(rise)
-            c = _inelastic(span, arise, chord, w, p)
+            p = np.asarray(parameter, dtype=float) + np.zeros_like(span)
+            chord, valid, p, arise, c = _inelastic_entries(span, rise, w, p)
             H = c.horizontal
             inv_p = 1.0 / p
             dH = H * inv_p

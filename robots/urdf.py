@@ -185,6 +185,28 @@ def _quoted(names: list[str], limit: int = 10) -> str:
     return ", ".join(repr(n) for n in names[:limit]) + more
 
 
+def _unique_name(
+    el: _Element, tag: str, reserved_for: str, seen: dict[str, _Element], path: Path | None
+) -> str:
+    """The ``name`` of a ``<link>``/``<joint>``: present, not reserved, not defined twice.
+
+    Raises:
+        URDFError: A missing, reserved (``universe``) or repeated name, with its line.
+    """
+    name = el.attrs.get("name", "")
+    if not name:
+        raise URDFError(f"<{tag}> without a name attribute", path, el.line)
+    if name in _RESERVED:
+        raise URDFError(
+            f"{tag} name {name!r} is reserved ({reserved_for}); rename the {tag}", path, el.line
+        )
+    if name in seen:
+        raise URDFError(
+            f"{tag} {name!r} defined twice (first at line {seen[name].line})", path, el.line
+        )
+    return name
+
+
 def _check_structure(elements: list[_Element], path: Path | None) -> None:
     if not elements or elements[0].tag != "robot":
         tag = elements[0].tag if elements else "nothing"
@@ -199,19 +221,7 @@ def _check_structure(elements: list[_Element], path: Path | None) -> None:
     for el in root.children:
         if el.tag != "link":
             continue
-        name = el.attrs.get("name", "")
-        if not name:
-            raise URDFError("<link> without a name attribute", path, el.line)
-        if name in _RESERVED:
-            raise URDFError(
-                f"link name {name!r} is reserved (Pinocchio's world frame); rename the link",
-                path,
-                el.line,
-            )
-        if name in links:
-            raise URDFError(
-                f"link {name!r} defined twice (first at line {links[name].line})", path, el.line
-            )
+        name = _unique_name(el, "link", "Pinocchio's world frame", links, path)
         links[name] = el
         masses[name] = _link_inertia(el, name, path)
     if not links:
@@ -220,22 +230,8 @@ def _check_structure(elements: list[_Element], path: Path | None) -> None:
     joints: dict[str, _Element] = {}
     carried: dict[str, list[tuple[str, str]]] = {}  # parent link -> [(joint, child link)]
     for joint in (el for el in root.children if el.tag == "joint"):
-        name = joint.attrs.get("name", "")
+        name = _unique_name(joint, "joint", "Pinocchio's world joint", joints, path)
         kind = joint.attrs.get("type", "")
-        if not name:
-            raise URDFError("<joint> without a name attribute", path, joint.line)
-        if name in _RESERVED:
-            raise URDFError(
-                f"joint name {name!r} is reserved (Pinocchio's world joint); rename the joint",
-                path,
-                joint.line,
-            )
-        if name in joints:
-            raise URDFError(
-                f"joint {name!r} defined twice (first at line {joints[name].line})",
-                path,
-                joint.line,
-            )
         if name in links:
             raise URDFError(
                 f"joint {name!r} has the name of link {name!r} (line {links[name].line}); "

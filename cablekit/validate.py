@@ -48,35 +48,39 @@ def _unit(unit: str) -> str:
     return f" [{unit}]" if unit else ""
 
 
-def finite(name: str, value: object, unit: str = "", error: ErrorFactory = ArgumentError) -> float:
-    """``value`` as a float, which must be a finite number."""
-    valid = f"a finite number{_unit(unit)}"
+def _checked(
+    name: str,
+    value: object,
+    unit: str,
+    error: ErrorFactory,
+    bound: str,
+    ok: Callable[[float], bool],
+) -> float:
+    """``value`` as a float, finite and satisfying ``ok``; ``bound`` says how in words."""
+    valid = f"a finite number{bound}{_unit(unit)}"
     x = _number(name, value, valid, error)
-    if not math.isfinite(x):
+    if not (math.isfinite(x) and ok(x)):
         raise error(name, value, valid)
     return x
+
+
+def finite(name: str, value: object, unit: str = "", error: ErrorFactory = ArgumentError) -> float:
+    """``value`` as a float, which must be a finite number."""
+    return _checked(name, value, unit, error, "", lambda x: True)
 
 
 def positive(
     name: str, value: object, unit: str = "", error: ErrorFactory = ArgumentError
 ) -> float:
     """``value`` as a float, which must be finite and > 0."""
-    valid = f"a finite number > 0{_unit(unit)}"
-    x = _number(name, value, valid, error)
-    if not (math.isfinite(x) and x > 0.0):
-        raise error(name, value, valid)
-    return x
+    return _checked(name, value, unit, error, " > 0", lambda x: x > 0.0)
 
 
 def nonnegative(
     name: str, value: object, unit: str = "", error: ErrorFactory = ArgumentError
 ) -> float:
     """``value`` as a float, which must be finite and >= 0."""
-    valid = f"a finite number >= 0{_unit(unit)}"
-    x = _number(name, value, valid, error)
-    if not (math.isfinite(x) and x >= 0.0):
-        raise error(name, value, valid)
-    return x
+    return _checked(name, value, unit, error, " >= 0", lambda x: x >= 0.0)
 
 
 def tolerance(

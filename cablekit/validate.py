@@ -57,6 +57,8 @@ def _checked(
     ok: Callable[[float], bool],
 ) -> float:
     """``value`` as a float, finite and satisfying ``ok``; ``bound`` says how in words."""
+    if type(value) is float and math.isfinite(value) and ok(value):
+        return value  # the common case, without building the message
     valid = f"a finite number{bound}{_unit(unit)}"
     x = _number(name, value, valid, error)
     if not (math.isfinite(x) and ok(x)):

@@ -160,6 +160,17 @@ class PlatformCables:
         """J^T (sum of the cable wrenches): ``(n, nv)``."""
         return np.asarray((self.jt @ self.platform_wrench(state)[..., None])[..., 0])
 
+    def lift(self, weight: FloatArray) -> FloatArray:
+        """Generalized forces ``(n, nv)`` of downward forces ``weight`` ``(n, m)`` [N].
+
+        The forces act at the attachments (a cable's weight hung there).
+        """
+        wrench = np.zeros((len(weight), 6))
+        wrench[:, 2] = -weight.sum(axis=1)
+        wrench[:, 3] = -np.einsum("nm,nm->n", self._ly, weight)
+        wrench[:, 4] = np.einsum("nm,nm->n", self._lx, weight)
+        return np.asarray((self.jt @ wrench[..., None])[..., 0])
+
     def matrix(self, state: CableState) -> FloatArray:
         """d(generalized cable forces)/d(parameters): ``(n, nv, m)``."""
         return np.asarray(self.jt @ self.cartesian(state.dforce))

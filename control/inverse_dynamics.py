@@ -39,7 +39,13 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.linalg.lapack import dgesv
 
 from cablekit import validate
-from cablekit.control.cable_forces import CableForces, cable_forces, cable_sums, end_values
+from cablekit.control.cable_forces import (
+    CableForces,
+    PlatformCables,
+    cable_forces,
+    cable_sums,
+    end_values,
+)
 from cablekit.control.tension_distribution import TensionDistributor
 from cablekit.errors import ConfigurationError, TensionBoundsError
 from cablekit.kinematics.cables import (
@@ -75,6 +81,8 @@ _SKEW = np.zeros((3, 9))
 _SKEW[2, 1], _SKEW[1, 2], _SKEW[2, 3], _SKEW[0, 5], _SKEW[1, 6], _SKEW[0, 7] = (
     -1.0, 1.0, 1.0, -1.0, -1.0, 1.0
 )  # fmt: skip
+#: The force rows of the per-cable wrench map, broadcast over the cables.
+_EYE = np.eye(3)[:, None, :]
 
 
 class CableModelKind(str, enum.Enum):
@@ -111,8 +119,18 @@ class InverseDynamicsResult(NamedTuple):
             (``robot.wrench_matrix(q) @ tensions`` for straight cables); NaN
             for robots that are not platforms.
         straight_tensions: ``(n, m)`` the straight-line model's tensions at
-            the same motion [N] (the start of the nonlinear solves; NaN where
-            no straight tensions balance the dynamics).
+            the same motion [N] (NaN where no straight tensions balance the
+            dynamics).
+        first_order_parameters: ``(n, m)`` the first-order sag solution
+            [N]: chord tensions of straight cables that each also carry half
+            their own weight at the attachment
+            (:meth:`~cablekit.kinematics.cables.CableModel.weight_share`),
+            where the nonlinear solves of a square robot start (on the cdpr6
+            circle typically 1e-3 from the catenary's ``parameters``, where
+            the straight line is 0.2 off). ``straight_tensions`` for
+            weightless models; NaN for redundant robots (m > nv) with a
+            nonlinear model, whose solves start from the straight-line
+            distribution.
     """
 
     tensions: FloatArray
@@ -129,6 +147,7 @@ class InverseDynamicsResult(NamedTuple):
     parameters: FloatArray
     platform_wrench: FloatArray
     straight_tensions: FloatArray
+    first_order_parameters: FloatArray
 
 
 def _resolve_model(robot: CableRobot, name: str | CableModelKind | CableModel) -> CableModel:
@@ -187,7 +206,7 @@ def _check_inputs(
         and type(a) is np.ndarray
         and v.shape == a.shape == (nv,)
         and v.dtype == a.dtype == np.float64
-        and math.isfinite(float(v.sum() + a.sum()))
+        and math.isfinite(v @ v + a @ a)  # (overflow to inf takes the thorough path)
     ):
         return qs, v.reshape(1, nv), a.reshape(1, nv)  # one pose, as a control loop passes it
     out = []
@@ -276,12 +295,13 @@ def inverse_dynamics(
     qs, vs, acc = _check_inputs(robot, q, v, a)
     lo, hi = _bounds(robot, tension_bounds)
     n, m = len(qs), robot.num_cables
-    p_start = _start_parameters(start, n, m)
-    if np.ndim(q) == 1 and robot.is_platform and m == robot.nv:
-        previous = start if isinstance(start, InverseDynamicsResult) else None
+    previous = start if isinstance(start, InverseDynamicsResult) else None
+    one_pose = n == 1 and np.ndim(q) == 1 and robot.is_platform and m == robot.nv
+    if one_pose and (start is None or previous is not None):
         one = _one_pose(robot, model, qs[0], vs[0], acc[0], lo, hi, previous, tol, max_iterations)
         if one is not None:
             return one
+    p_start = _start_parameters(start, n, m)
     if n <= CHUNK:
         return _solve(robot, model, qs, vs, acc, lo, hi, p_start, tol, max_iterations)
     # in chunks: the memory of a large grid stays that of one chunk (every
@@ -329,11 +349,26 @@ def _solve(
     unit = _STRAIGHT.state(cables.anchor, cables.attach, 1.0)
     Wg = cables.matrix(unit)
     t_lin, ok_lin, why_lin = _linear_solve(robot, Wg, tau, scale, lo, hi, unit.valid)
+    t_first = _first_order(model, cables, Wg, tau, t_lin)
     out = _solve_model(
-        robot, model, cables, tau, scale, t_lin, ok_lin, why_lin, unit, p_start, lo, hi, tol,
-        max_iterations,
+        robot, model, cables, tau, scale, t_lin, t_first, ok_lin, why_lin, unit, p_start, lo, hi,
+        tol, max_iterations,
     )  # fmt: skip
-    return out._replace(straight_tensions=t_lin)
+    return out._replace(straight_tensions=t_lin, first_order_parameters=t_first)
+
+
+def _first_order(
+    model: CableModel, cables: CableForces, Wg: FloatArray, tau: FloatArray, t_lin: FloatArray
+) -> FloatArray:
+    """The first-order sag tensions ``(n, m)`` of a square platform robot (NaN if redundant)."""
+    n, nv, m = Wg.shape
+    if model.linear:
+        return t_lin
+    if m != nv or not isinstance(cables, PlatformCables):
+        return np.full((n, m), np.nan)
+    share = model.weight_share(cables.anchor, cables.attach)
+    sol, singular = _newton_step(Wg, cables.lift(share) - tau)
+    return np.where(np.isfinite(t_lin) & ~singular[:, None], sol, np.nan)
 
 
 def _solve_model(
@@ -343,6 +378,7 @@ def _solve_model(
     tau: FloatArray,
     scale: FloatArray,
     t_lin: FloatArray,
+    t_first: FloatArray,
     ok_lin: BoolArray,
     why_lin: dict[int, str],
     unit: CableState,
@@ -370,7 +406,7 @@ def _solve_model(
         return out._replace(feasible=out.feasible & inside, reason=reason)
     if m == robot.nv:
         return _newton(
-            robot, model, cables, tau, scale, t_lin, p_start, lo, hi, tol, max_iterations
+            robot, model, cables, tau, scale, t_lin, t_first, p_start, lo, hi, tol, max_iterations
         )
     return _sequential_qp(
         robot, model, cables, tau, scale, t_lin, p_start, lo, hi, tol, max_iterations
@@ -399,11 +435,14 @@ def _one_pose(
     """
     tau = pin.rnea(robot.model, robot.data, q, v, a)
     A, B, lever, jt = robot.platform_pose(q)
-    skew = (lever @ _SKEW).reshape(-1, 3, 3)  # [lever_i]x
+    m = len(A)
+    skew = (lever @ _SKEW).reshape(m, 3, 3)  # [lever_i]x
     d = A - B
     length = np.sqrt(np.einsum("mk,mk->m", d, d))
     u = d / length[:, None]
-    Wc = np.vstack([u.T, np.einsum("mij,mj->im", skew, u)])  # the wrench matrix
+    Wc = np.empty((6, m))  # the wrench matrix
+    Wc[:3] = u.T
+    np.einsum("mij,mj->im", skew, u, out=Wc[3:])
     Wg = jt @ Wc
     t, info = _solve_small(Wg, tau)
     if info:
@@ -413,28 +452,37 @@ def _one_pose(
     if not math.sqrt(float(r @ r)) <= LINEAR_TOL * norm:
         return None
     if isinstance(model, Straight) and type(model).scaled is Straight.scaled:
-        if not ((t >= lo) & (t <= hi)).all():
+        if not ((t >= lo).all() and (t <= hi).all()):
             return None
         force = t[:, None] * u
         horizontal = t * np.hypot(u[:, 0], u[:, 1])
-        tension, anchor_tension = t, t
+        tension = anchor_tension = p = t_first = t
         lengths, unstretched = length, model.unstretched(length, t)
-        p, iterations = t, 0
+        iterations = 0
         wrench = Wc @ t
     else:
         if model.linear:
             return None
-        # G[i] maps the force of cable i at its attachment to generalized forces:
-        # J^T [F; lever x F] = (J_v^T + J_w^T [lever]x) F
-        G = jt[None, :, :3] + jt[None, :, 3:] @ skew  # (m, nv, 3)
-        floor = model.minimum_parameter(A, B)
-        p = np.maximum(t, lo)
-        p = np.maximum(p, np.maximum(2.5 * floor, 1e-3 * max(float(np.abs(p).max()), 1.0)))
-        if start is not None and start.parameters.shape == (1, len(p)):
-            # the previous solution shifted by the change of the straight-line
-            # tensions: the sag correction changes much less than the tensions
-            guess = start.parameters[0] + (t - start.straight_tensions[0])
-            if (np.isfinite(guess) & (guess > 2.0 * floor)).all():
+        # S6 maps the forces at the attachments, side by side (3 m,), to the
+        # platform wrench [sum F_i; sum lever_i x F_i]; G to generalized forces
+        S = np.empty((6, m, 3))
+        S[:3] = _EYE
+        S[3:] = skew.transpose(1, 0, 2)
+        S6 = S.reshape(6, 3 * m)
+        G = jt @ S6
+        G3 = G.reshape(-1, m, 3)
+        # the first-order sag solution: straight cables carrying half their weight
+        t_first, info = _solve_small(Wg, tau + G[:, 2::3] @ model.weight_share(A, B))
+        if info:
+            return None
+        floor2 = 2.0 * model.minimum_parameter(A, B)
+        p = np.maximum(t_first, lo)
+        p = np.maximum(p, np.maximum(1.25 * floor2, 1e-3 * max(float(np.abs(p).max()), 1.0)))
+        if start is not None and start.parameters.shape == (1, m):
+            # the previous solution shifted by the change of the first-order
+            # tensions: what is left of the sag correction changes little
+            guess = start.parameters[0] + (t_first - start.first_order_parameters[0])
+            if (guess > floor2).all():  # False for NaN
                 p = guess
         cap = 1e4 * (norm + float(np.abs(t).max()))
         for iterations in range(max_iterations + 1):
@@ -442,17 +490,17 @@ def _one_pose(
             if not state.valid.all():
                 return None
             force = state.force
-            r = np.einsum("mvk,mk->v", G, force) - tau
+            r = G @ force.ravel() - tau
             if math.sqrt(float(r @ r)) <= tol * norm:
                 break
             if iterations == max_iterations:
                 return None
-            step, info = _solve_small(np.einsum("mvk,mk->vm", G, state.dforce), r)
+            step, info = _solve_small(np.einsum("vmk,mk->vm", G3, state.dforce), r)
             if info:
                 return None
             new = p - step
-            if not (new > 2.0 * floor).all():
-                damped, stop = _damped(p[None], -step[None], floor[None], np.array([cap]))
+            if not (new > floor2).all():
+                damped, stop = _damped(p[None], -step[None], 0.5 * floor2[None], np.array([cap]))
                 if stop[0]:
                     return None
                 new = damped[0]
@@ -460,11 +508,11 @@ def _one_pose(
                 return None
             p = new
         tension, anchor_tension = state.tension, state.anchor_tension
-        inside = (tension >= lo) & (tension <= hi) & (anchor_tension >= lo) & (anchor_tension <= hi)
-        if not inside.all():
+        low, high = np.minimum(tension, anchor_tension), np.maximum(tension, anchor_tension)
+        if not ((low >= lo).all() and (high <= hi).all()):
             return None
         horizontal, lengths, unstretched = state.horizontal, state.length, state.unstretched
-        wrench = np.concatenate([force.sum(axis=0), np.einsum("mij,mj->i", skew, force)])
+        wrench = S6 @ force.ravel()
     return InverseDynamicsResult(
         tensions=tension[None],
         anchor_tensions=anchor_tension[None],
@@ -480,6 +528,7 @@ def _one_pose(
         parameters=np.array(p, dtype=float)[None],
         platform_wrench=wrench[None],
         straight_tensions=t[None],
+        first_order_parameters=t_first[None],
     )
 
 
@@ -638,6 +687,7 @@ def _finish(
         parameters=p,
         platform_wrench=cables.platform_wrench(state),
         straight_tensions=np.full(p.shape, np.nan),
+        first_order_parameters=np.full(p.shape, np.nan),
     )
 
 
@@ -666,15 +716,16 @@ def _newton(
     tau: FloatArray,
     scale: FloatArray,
     t_lin: FloatArray,
+    t_first: FloatArray,
     p_start: FloatArray | None,
     lo: FloatArray,
     hi: FloatArray,
     tol: float,
     max_iterations: int,
 ) -> InverseDynamicsResult:
-    """Square robot: damped Newton on r(p) = 0, every sample on its own."""
+    """Square robot: damped Newton on r(p) = 0 from the first-order tensions, sample by sample."""
     n = len(tau)
-    p, floor = _initial(model, cables, t_lin, p_start, lo)
+    p, floor = _initial(model, cables, t_first, p_start, lo)
     converged = np.zeros(n, dtype=bool)
     iterations = np.zeros(n, dtype=int)
     reasons: dict[int, str] = {}

@@ -385,7 +385,7 @@ class CableRobot:
             type(x) is np.ndarray
             and x.dtype == np.float64
             and x.shape == (size,)
-            and math.isfinite(float(x.sum()))
+            and math.isfinite(x @ x)  # (overflow to inf takes the thorough path below)
         ):
             return x.reshape(1, size), False  # one finite sample, as a control loop passes it
         try:

@@ -111,6 +111,17 @@ class CableModel(ABC):
         a = np.asarray(anchor, dtype=float)
         return np.zeros(a.shape[:-1])
 
+    def weight_share(self, anchor: ArrayLike, attach: ArrayLike) -> FloatArray:
+        """Weight each cable hangs on its attachment to first order in the sag, ``(..., m)`` [N].
+
+        Half the cable's weight, w c / 2 for chord c, whatever the cable's
+        slope (zero for weightless models, the default). Straight cables that
+        carry it (a downward force at each attachment) are the first-order
+        sag solution the nonlinear solves start from.
+        """
+        a = np.asarray(anchor, dtype=float)
+        return np.zeros(a.shape[:-1])
+
 
 from cablekit.kinematics.cables.catenary import (  # noqa: E402  (they subclass CableModel)
     Catenary,

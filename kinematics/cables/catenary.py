@@ -1112,41 +1112,38 @@ class Catenary(CableModel):
         then runs).
         """
         ws = w.tolist() if w.size == p.size else [float(w)] * p.size
-        rows = []
+        slack = 0.5 / SLACK_LAMBDA
+        sqrt, sinh, hypot, inf = math.sqrt, math.sinh, math.hypot, math.inf
+        rows: list[float] = []
         for (dx, dy, rise), pi, wi in zip(d.tolist(), p.tolist(), ws):
-            if not (
-                rise > 0 and math.inf > pi > (0.5 / SLACK_LAMBDA) * wi * math.hypot(dx, dy, rise)
-            ):
+            if not (rise > 0 and inf > pi > slack * wi * hypot(dx, dy, rise)):
                 return None
             ux, uy, H, va, ta, vb, tb, length, dva, dta, dvb, dtb = _inelastic_kernel(
-                dx, dy, rise, pi, wi, math.sqrt, math.sinh
+                dx, dy, rise, pi, wi, sqrt, sinh
             )
             fx, fy = pi * ux, pi * uy
             # the CableState's columns, in the order of the views taken below
-            rows.append(
-                (fx, fy, vb, ux, uy, dvb, -fx, -fy, -va, -ux, -uy, -dva,
-                 tb, ta, H, length, dtb, dta)
-            )  # fmt: skip
-        table = np.array(rows)
+            rows += (fx, fy, vb, ux, uy, dvb, -fx, -fy, -va, -ux, -uy, -dva,
+                     tb, ta, H, length, dtb, dta)  # fmt: skip
+        m = len(ws)
+        table = np.fromiter(rows, float, 18 * m).reshape(m, 18)
+        # force, dforce, anchor_force, danchor_force, tension, anchor_tension,
+        # horizontal, length, unstretched, dtension, danchor_tension, valid
         return CableState(
-            force=table[:, 0:3],
-            dforce=table[:, 3:6],
-            anchor_force=table[:, 6:9],
-            danchor_force=table[:, 9:12],
-            tension=table[:, 12],
-            anchor_tension=table[:, 13],
-            horizontal=table[:, 14],
-            length=table[:, 15],
-            unstretched=table[:, 15],
-            dtension=table[:, 16],
-            danchor_tension=table[:, 17],
-            valid=np.ones(len(rows), dtype=bool),
-        )
+            table[:, 0:3], table[:, 3:6], table[:, 6:9], table[:, 9:12], table[:, 12],
+            table[:, 13], table[:, 14], table[:, 15], table[:, 15], table[:, 16], table[:, 17],
+            np.ones(m, dtype=bool),
+        )  # fmt: skip
 
     def minimum_parameter(self, anchor: ArrayLike, attach: ArrayLike) -> FloatArray:
         """Chord tension below which the catenary is slack (w c / 2p >= 300): w c / 600 [N]."""
         d = np.subtract(anchor, attach, dtype=float)
         return np.asarray(self._floor_factor * np.sqrt(np.einsum("...k,...k->...", d, d)))
+
+    def weight_share(self, anchor: ArrayLike, attach: ArrayLike) -> FloatArray:
+        """Half of each cable's weight, w c / 2 [N] for chord c (``CableModel.weight_share``)."""
+        d = np.subtract(anchor, attach, dtype=float)
+        return np.asarray(0.5 * self.unit_weight * np.sqrt(np.einsum("...k,...k->...", d, d)))
 
     def profile(
         self, anchor: ArrayLike, attach: ArrayLike, parameter: ArrayLike

@@ -160,14 +160,17 @@ class TensionBoundsError(CablekitError, ValueError):
 class CableModelError(CablekitError, ValueError):
     """An unknown cable model name; the message lists the valid ones."""
 
-    def __init__(self, name: str, valid: Sequence[str]) -> None:
+    def __init__(self, name: str, valid: Sequence[str], what: str = "") -> None:
         self.name = name
         self.valid = list(valid)
         self.matches = close_matches(str(name), self.valid)
         hint = f" (did you mean {self.matches[0]!r}?)" if self.matches else ""
-        super().__init__(
-            f"unknown cable model {name!r}{hint}; valid: {', '.join(map(repr, self.valid))}"
-        )
+        if what:  # a known model that cannot do what was asked
+            message = f"{name!r} is not a {what}; valid: {', '.join(map(repr, self.valid))}"
+        else:
+            message = f"unknown cable model {name!r}{hint}; valid: "
+            message += ", ".join(map(repr, self.valid))
+        super().__init__(message)
 
 
 class SolverError(CablekitError, RuntimeError):

@@ -13,25 +13,32 @@ model parameters. Two forms, built from the robot's one geometry path:
 
 :func:`cable_forces` picks the form. Both are batched (leading axis n) and
 ``take`` a subset of samples.
+
+:func:`held_wrench` is the other direction, for forward kinematics and
+simulation: the wrench of *held* cables (given unstretched lengths) on a
+platform at given poses, and its derivative with respect to the platform's
+twist.
 """
 
 from __future__ import annotations
 
-from typing import TypeAlias
+from typing import NamedTuple, TypeAlias
 
 import numpy as np
 from numpy.typing import NDArray
 
-from cablekit.kinematics.cables import CableState
-from cablekit.robots.robot import CableRobot
+from cablekit.kinematics.cables import CableModel, CableState, HeldState
+from cablekit.robots.robot import CableRobot, PlatformGeometry
 
 __all__ = [
     "CableForces",
+    "HeldWrench",
     "PlatformCables",
     "RoutedCables",
     "cable_forces",
     "cable_sums",
     "end_values",
+    "held_wrench",
     "incidence",
 ]
 
@@ -211,3 +218,66 @@ def incidence(span_cable: NDArray[np.int_], num_cables: int) -> FloatArray:
     out = np.zeros((num_cables, len(span_cable)))
     out[span_cable, np.arange(len(span_cable))] = 1.0
     return out
+
+
+class HeldWrench(NamedTuple):
+    """Held cables on a platform at poses q (leading axis n).
+
+    Attributes:
+        wrench: ``(n, 6)`` wrench of the cables on the platform, world frame,
+            force [N] then moment about the platform origin [N m].
+        dwrench: ``(n, 6, 6)`` d wrench / d twist, the twist ``(dp, dtheta)``
+            of the platform at its origin, world-aligned [N/m, N, N m/m, N m]:
+            minus the cables' stiffness of the platform. Generalized forces
+            are ``J^T wrench`` with J ``geometry.jacobian`` (d twist = J dq).
+        state: The cables (:class:`~cablekit.kinematics.cables.HeldState`,
+            ``(n, m)``).
+        geometry: The platform geometry of the poses (with its Jacobian).
+    """
+
+    wrench: FloatArray
+    dwrench: FloatArray
+    state: HeldState
+    geometry: PlatformGeometry
+
+
+def _cross_matrices(x: FloatArray) -> FloatArray:
+    """[x]x ``(..., 3, 3)`` of vectors ``(..., 3)``."""
+    out = np.zeros(x.shape + (3,))
+    out[..., 0, 1], out[..., 0, 2], out[..., 1, 2] = -x[..., 2], x[..., 1], -x[..., 0]
+    out[..., 1, 0], out[..., 2, 0], out[..., 2, 1] = x[..., 2], -x[..., 1], x[..., 0]
+    return out
+
+
+def held_wrench(
+    robot: CableRobot, model: CableModel, qs: FloatArray, unstretched: FloatArray
+) -> HeldWrench:
+    """The wrench of held cables on a platform at ``qs`` ``(n, nq)``, and its twist derivative.
+
+    ``unstretched`` ``(n, m)`` or ``(m,)`` [m] are the cables' unstretched
+    lengths (what :meth:`CableModel.held` reads). With ``L = [lever]x`` and
+    ``K`` the cable's stiffness at B (d force / d B), the attachment moves by
+    ``dp - L dtheta`` and the lever turns by ``-L dtheta``, so::
+
+        d wrench / d twist = sum_i [[K, -K L], [L K, -L K L + [F]x L]]
+
+    Entries of invalid cables are NaN (the state says which).
+
+    Raises:
+        ConfigurationError: Not a platform robot.
+        CableModelError: A model without a held-cable force law.
+    """
+    geo = robot.platform_geometry(qs)
+    state = model.held(geo.anchor, geo.attach, unstretched)
+    F, K = state.force, state.stiffness
+    L = _cross_matrices(geo.lever)  # (n, m, 3, 3)
+    KL = K @ L
+    LK = L @ K
+    wrench = np.concatenate([F.sum(axis=1), np.einsum("nmij,nmj->ni", L, F)], axis=1)
+    n = len(F)
+    d = np.empty((n, 6, 6))
+    d[:, :3, :3] = K.sum(axis=1)
+    d[:, :3, 3:] = -KL.sum(axis=1)
+    d[:, 3:, :3] = LK.sum(axis=1)
+    d[:, 3:, 3:] = (-L @ KL + _cross_matrices(F) @ L).sum(axis=1)
+    return HeldWrench(wrench, d, state, geo)

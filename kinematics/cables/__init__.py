@@ -71,6 +71,37 @@ class CableState(NamedTuple):
     valid: BoolArray
 
 
+class HeldState(NamedTuple):
+    """Cables of given unstretched lengths between given end points (leading axes ``(..., m)``).
+
+    What a held winch gives: the cable's force follows from where its ends
+    are. Forward kinematics and simulation read this.
+
+    Attributes:
+        force: Force of each cable on its attachment B, ``(..., m, 3)`` [N].
+        anchor_force: Force of each cable on its anchor A, ``(..., m, 3)`` [N].
+        tension: Tension at B [N] (0 where slack).
+        anchor_tension: Tension at A [N].
+        stiffness: d force / d B with A fixed, ``(..., m, 3, 3)`` [N/m]
+            (minus the cable's translational stiffness at B).
+        length: Stretched arc length [m].
+        slack: True where the cable is slack: shorter than its unstretched
+            length (a straight elastic cable); it carries no force.
+        valid: False where the state is undefined (coinciding ends, NaN,
+            an inextensible catenary shorter than its chord, no convergence);
+            those entries hold NaN.
+    """
+
+    force: FloatArray
+    anchor_force: FloatArray
+    tension: FloatArray
+    anchor_tension: FloatArray
+    stiffness: FloatArray
+    length: FloatArray
+    slack: BoolArray
+    valid: BoolArray
+
+
 class CableModel(ABC):
     """One cable model for all cables of a robot (one free span each)."""
 
@@ -110,6 +141,23 @@ class CableModel(ABC):
         """Smallest parameter for which the model is defined, ``(..., m)`` [N] (default 0)."""
         a = np.asarray(anchor, dtype=float)
         return np.zeros(a.shape[:-1])
+
+    def held(self, anchor: ArrayLike, attach: ArrayLike, unstretched: ArrayLike) -> HeldState:
+        """Cables of unstretched lengths ``unstretched`` ``(..., m)`` [m] between A and B.
+
+        Models whose force follows from the end points and the unstretched
+        length (elastic cables, catenaries) implement this; never raises for
+        per-entry problems (``valid = False``).
+
+        Raises:
+            CableModelError: The model has no force law for held cables (an
+                inextensible straight cable: its length is a constraint).
+        """
+        raise CableModelError(
+            self.name,
+            [k for k, c in CABLE_MODELS.items() if c.held is not CableModel.held],
+            what="cable model with a force law for held cables (unstretched lengths)",
+        )
 
     def weight_share(self, anchor: ArrayLike, attach: ArrayLike) -> FloatArray:
         """Weight each cable hangs on its attachment to first order in the sag, ``(..., m)`` [N].
@@ -170,6 +218,7 @@ __all__ = [
     "CABLE_MODELS",
     "CableModel",
     "CableState",
+    "HeldState",
     "Catenary",
     "Elastic",
     "CatenaryDerivatives",

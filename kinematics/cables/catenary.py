@@ -55,7 +55,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from cablekit.errors import CatenaryError
-from cablekit.kinematics.cables import CableModel, CableState
+from cablekit.kinematics.cables import CableModel, CableState, HeldState
 
 if TYPE_CHECKING:
     from cablekit.robots.spec import Cable
@@ -677,10 +677,9 @@ def elastic_catenary(
     _positive("ea", E, names, {"span": l, "L0": L0})
     _positive("L0", L0, names, {"span": l, "rise": h})
     chord = np.hypot(l, h)
-    inv_ea = _inverse_ea(E)
-    taut = L0 <= chord * (1.0 + 1e-9)
-    if (taut & np.isinf(E)).any():
-        idx = tuple(int(i) for i in np.argwhere(taut & np.isinf(E))[0])
+    bad_length = (L0 <= chord * (1.0 + 1e-9)) & np.isinf(E)
+    if bad_length.any():
+        idx = tuple(int(i) for i in np.argwhere(bad_length)[0])
         raise _fail(
             "an inextensible cable's length L0 must exceed the chord sqrt(l^2 + h^2)",
             idx,
@@ -690,59 +689,81 @@ def elastic_catenary(
             span=float(l[idx]),
             rise=float(h[idx]),
         )
-    # start: inelastic catenary of length max(L0, 1.0001 chord) (1-D Newton in lambda)
-    target = np.where(taut, chord * (1.0 + 1e-4), L0)
-    ratio = np.sqrt(np.maximum(target**2 - h**2, 0.0)) / l  # = sinh(lam)/lam
-    lam = np.sqrt(6.0 * np.maximum(ratio - 1.0, 1e-12))  # small-lambda guess
-    lam = np.where(ratio > 3.0, np.arcsinh(ratio * np.maximum(lam, 1.0)), lam)
-    for _ in range(100):
-        f = np.sinh(lam) / lam - ratio
-        df = (lam * np.cosh(lam) - np.sinh(lam)) / lam**2
-        step = f / df
-        lam = np.where(lam - step > 0, lam - step, 0.5 * lam)
-        if (np.abs(step) <= 1e-15 * lam).all():
-            break
-    H = w * l / (2.0 * lam)
-    prof, _ = inelastic_catenary(l, h, w, H)
-    V = prof.v_anchor
-    # a taut elastic cable: straight-string tension as the start
-    E_finite = np.where(np.isinf(E), 0.0, E)
-    t_taut = E_finite * np.maximum(chord - L0, 0.0) / np.where(taut, L0, 1.0) + w * L0
-    H = np.where(taut, t_taut * l / chord, H)
-    V = np.where(taut, t_taut * h / chord + 0.5 * w * L0, V)
-    for _ in range(NEWTON_ITERATIONS):
-        X, Z, J = _irvine(H, V, L0, w, inv_ea)
-        rx, rz = X - l, Z - h
-        a, b, c, d = J[..., 0, 0], J[..., 0, 1], J[..., 1, 0], J[..., 1, 1]
-        det = a * d - b * c
-        dH = -(d * rx - b * rz) / det
-        dV = -(-c * rx + a * rz) / det
-        scale = np.where(H + dH <= 0.0, 0.5 * H / np.maximum(np.abs(dH), 1e-300), 1.0)
-        scale = np.minimum(scale, 1.0)
-        H, V = H + scale * dH, V + scale * dV
-        small = (np.abs(dH) <= NEWTON_TOL * H) & (
-            np.abs(dV) <= NEWTON_TOL * np.maximum(np.abs(V), H)
+    H, V, ok = _solve_unstretched(l, h, w, _inverse_ea(E), L0)
+    if not ok.all():
+        idx = tuple(int(i) for i in np.argwhere(~ok)[0])
+        raise _fail(
+            "the elastic catenary did not converge",
+            idx,
+            names,
+            span=float(l[idx]),
+            rise=float(h[idx]),
+            L0=float(L0[idx]),
         )
-        if (small | (np.hypot(rx, rz) <= NEWTON_TOL * chord)).all():
-            break
-    else:
-        X, Z, _ = _irvine(H, V, L0, w, inv_ea)
-        bad = ~(np.hypot(X - l, Z - h) <= 1e-9 * chord)
-        if bad.any():
-            idx = tuple(int(i) for i in np.argwhere(bad)[0])
-            raise _fail(
-                "the elastic catenary did not converge",
-                idx,
-                names,
-                span=float(l[idx]),
-                rise=float(h[idx]),
-                L0=float(L0[idx]),
-            )
+    inv_ea = _inverse_ea(E)
     X, Z, J = _irvine(H, V, L0, w, inv_ea)
     vb = V - w * L0
     length = _stretched(H, V, L0, w, inv_ea)
     profile = CatenaryProfile(H, vb, V, np.hypot(H, vb), np.hypot(H, V), length, L0)
     return profile, J[..., :, :2]
+
+
+def _solve_unstretched(
+    l: FloatArray,  # noqa: E741
+    h: FloatArray,
+    w: FloatArray,
+    inv_ea: FloatArray,
+    L0: FloatArray,
+) -> tuple[FloatArray, FloatArray, BoolArray]:
+    """(H, V_A) of elastic catenaries of unstretched length L0, and which converged.
+
+    Never raises: an inextensible cable not longer than its chord, a span
+    <= 0, NaN or no convergence give ``ok = False`` (H, V may be anything there).
+    """
+    chord = np.hypot(l, h)
+    taut = L0 <= chord * (1.0 + 1e-9)
+    usable = (l > 0) & (L0 > 0) & np.isfinite(chord) & np.isfinite(L0) & ~(taut & (inv_ea == 0))
+    with np.errstate(all="ignore"):
+        # start: inelastic catenary of length max(L0, 1.0001 chord) (1-D Newton in lambda)
+        target = np.where(taut, chord * (1.0 + 1e-4), L0)
+        ratio = np.sqrt(np.maximum(target**2 - h**2, 0.0)) / np.where(usable, l, 1.0)
+        ratio = np.where(usable, ratio, 2.0)  # = sinh(lam)/lam
+        lam = np.sqrt(6.0 * np.maximum(ratio - 1.0, 1e-12))  # small-lambda guess
+        lam = np.where(ratio > 3.0, np.arcsinh(ratio * np.maximum(lam, 1.0)), lam)
+        for _ in range(100):
+            f = np.sinh(lam) / lam - ratio
+            df = (lam * np.cosh(lam) - np.sinh(lam)) / lam**2
+            step = f / df
+            lam = np.where(lam - step > 0, lam - step, 0.5 * lam)
+            if (np.abs(step) <= 1e-15 * lam).all():
+                break
+        ls = np.where(usable, l, 1.0)
+        H = w * ls / (2.0 * lam)
+        prof, _ = inelastic_catenary(ls, np.where(usable, h, 0.0), w, H)
+        V = prof.v_anchor
+        # a taut elastic cable: straight-string tension as the start
+        E_finite = np.where(inv_ea > 0, 1.0 / np.where(inv_ea > 0, inv_ea, 1.0), 0.0)
+        t_taut = E_finite * np.maximum(chord - L0, 0.0) / np.where(taut, L0, 1.0) + w * L0
+        H = np.where(taut, t_taut * l / chord, H)
+        V = np.where(taut, t_taut * h / chord + 0.5 * w * L0, V)
+        for _ in range(NEWTON_ITERATIONS):
+            X, Z, J = _irvine(H, V, L0, w, inv_ea)
+            rx, rz = X - l, Z - h
+            a, b, c, d = J[..., 0, 0], J[..., 0, 1], J[..., 1, 0], J[..., 1, 1]
+            det = a * d - b * c
+            dH = -(d * rx - b * rz) / det
+            dV = -(-c * rx + a * rz) / det
+            scale = np.where(H + dH <= 0.0, 0.5 * H / np.maximum(np.abs(dH), 1e-300), 1.0)
+            scale = np.minimum(scale, 1.0)
+            H, V = H + scale * dH, V + scale * dV
+            small = (np.abs(dH) <= NEWTON_TOL * H) & (
+                np.abs(dV) <= NEWTON_TOL * np.maximum(np.abs(V), H)
+            )
+            if (small | (np.hypot(rx, rz) <= NEWTON_TOL * chord) | ~usable).all():
+                break
+        X, Z, _ = _irvine(H, V, L0, w, inv_ea)
+        ok = usable & (H > 0) & (np.hypot(X - l, Z - h) <= 1e-9 * chord)
+    return H, V, np.asarray(ok)
 
 
 def plane_geometry(
@@ -1139,6 +1160,54 @@ class Catenary(CableModel):
         """Chord tension below which the catenary is slack (w c / 2p >= 300): w c / 600 [N]."""
         d = np.subtract(anchor, attach, dtype=float)
         return np.asarray(self._floor_factor * np.sqrt(np.einsum("...k,...k->...", d, d)))
+
+    def held(self, anchor: ArrayLike, attach: ArrayLike, unstretched: ArrayLike) -> HeldState:
+        """Catenaries of unstretched lengths L0 ``(..., m)`` [m] (elastic if EA is finite).
+
+        Irvine's equations solved for (H, V_A) per cable; the stiffness at B
+        is the inverse of the flexibility d(X, Z)/d(H, V_A) in the cable's
+        plane plus the turn of that plane (H / span across it). An
+        inextensible cable not longer than its chord, a vertical cable
+        (span 0) or no convergence give ``valid = False``. A catenary is never
+        slack (``slack`` is all False).
+        """
+        d = np.subtract(anchor, attach, dtype=float)
+        shape = d.shape[:-1]
+        L0 = np.broadcast_to(np.asarray(unstretched, dtype=float), shape)
+        w = np.broadcast_to(self.unit_weight, shape)
+        inv_ea = np.broadcast_to(self._inv_ea, shape)
+        span = np.hypot(d[..., 0], d[..., 1])
+        rise = d[..., 2]
+        H, V, ok = _solve_unstretched(span, rise, w, inv_ea, L0)
+        with np.errstate(all="ignore"):
+            X, Z, J = _irvine(H, V, L0, w, inv_ea)
+            a, b, c, e_ = J[..., 0, 0], J[..., 0, 1], J[..., 1, 0], J[..., 1, 1]
+            det = a * e_ - b * c
+            k00, k01, k10, k11 = e_ / det, -b / det, -c / det, a / det  # d(H, V)/d(X, Z)
+            e = d[..., :2] / span[..., None]
+            vb = V - w * L0
+            force = np.concatenate([H[..., None] * e, vb[..., None]], axis=-1)
+            anchor_force = -np.concatenate([H[..., None] * e, V[..., None]], axis=-1)
+            # d force / d d (d = A - B); the stiffness at B is its negative
+            dfd = np.zeros(shape + (3, 3))
+            turn = (H / span)[..., None, None] * (np.eye(2) - e[..., :, None] * e[..., None, :])
+            dfd[..., :2, :2] = k00[..., None, None] * e[..., :, None] * e[..., None, :] + turn
+            dfd[..., :2, 2] = k01[..., None] * e
+            dfd[..., 2, :2] = k10[..., None] * e
+            dfd[..., 2, 2] = k11
+            length = _stretched(H, V, L0, w, inv_ea)
+        valid = ok & np.isfinite(det) & (det != 0)
+        nan = np.nan
+        return HeldState(
+            force=np.where(valid[..., None], force, nan),
+            anchor_force=np.where(valid[..., None], anchor_force, nan),
+            tension=np.where(valid, np.hypot(H, vb), nan),
+            anchor_tension=np.where(valid, np.hypot(H, V), nan),
+            stiffness=np.where(valid[..., None, None], -dfd, nan),
+            length=np.where(valid, length, nan),
+            slack=np.zeros(shape, dtype=bool),
+            valid=np.asarray(valid),
+        )
 
     def weight_share(self, anchor: ArrayLike, attach: ArrayLike) -> FloatArray:
         """Half of each cable's weight, w c / 2 [N] for chord c (``CableModel.weight_share``)."""

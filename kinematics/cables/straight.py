@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from cablekit.errors import ConfigurationError
-from cablekit.kinematics.cables import CableModel, CableState
+from cablekit.kinematics.cables import CableModel, CableState, HeldState
 
 if TYPE_CHECKING:
     from cablekit.robots.spec import Cable
@@ -166,6 +166,41 @@ class Elastic(Straight):
         idx = np.asarray(span_cable, dtype=int)
         names = [self.names[i] for i in idx]
         return Elastic(self.ea[idx], self.ea_per_tension[idx], self.l_drive[idx], names)
+
+    def held(self, anchor: ArrayLike, attach: ArrayLike, unstretched: ArrayLike) -> HeldState:
+        """Held runs of unstretched length L0 ``(..., m)`` [m] (l_drive + path) between A and B.
+
+        ``T = run_tension(|A - B|, L0)``; a run shorter than L0 is slack (no
+        force, ``slack`` True). The stiffness at B is
+        ``-(k u u^T + (T / l)(I - u u^T))`` with ``k = EA(T) / (l_drive + l)``.
+        Coinciding ends, L0 <= 0 or NaN give ``valid = False``.
+        """
+        d = np.subtract(anchor, attach, dtype=float)
+        shape = d.shape[:-1]
+        L0 = np.broadcast_to(np.asarray(unstretched, dtype=float), shape)
+        with np.errstate(all="ignore"):
+            length = np.sqrt(np.einsum("...k,...k->...", d, d))
+            valid = np.isfinite(length) & (length > 0) & np.isfinite(L0) & (L0 > 0)
+            u = d / length[..., None]
+            t = self.run_tension(length, np.where(valid, L0, 1.0))
+            slack = valid & ~(t > 0)
+            t = np.where(valid, np.where(slack, 0.0, t), np.nan)
+            k = np.where(slack, 0.0, self.axial_stiffness(length, t))
+            uu = u[..., :, None] * u[..., None, :]
+            stiffness = -(
+                k[..., None, None] * uu + (t / length)[..., None, None] * (np.eye(3) - uu)
+            )
+        force = t[..., None] * u
+        return HeldState(
+            force=force,
+            anchor_force=-force,
+            tension=t,
+            anchor_tension=t,
+            stiffness=np.where(valid[..., None, None], stiffness, np.nan),
+            length=np.where(valid, length, np.nan),
+            slack=np.asarray(slack),
+            valid=np.asarray(valid),
+        )
 
     def stiffness_ea(self, tension: ArrayLike) -> FloatArray:
         """EA(T) = EA0 + c T [N] for tensions ``(..., m)`` [N]."""

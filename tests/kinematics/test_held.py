@@ -1,0 +1,110 @@
+"""Held cables (given unstretched lengths): forces, stiffness and the platform wrench derivative.
+
+Checked against central finite differences of the forces themselves, the
+weight balance of a hanging catenary, Hooke's law, and a slack cable.
+"""
+
+import numpy as np
+import pytest
+
+import cablekit
+from cablekit.control.cable_forces import held_wrench
+from cablekit.errors import CableModelError
+from cablekit.kinematics.cables import Catenary, Elastic, Straight
+
+ANCHORS = np.array([[10.0, 5.0, 30.0], [-10.0, 3.0, 25.0], [0.0, -8.0, 28.0], [0.5, 0.2, -6.0]])
+
+
+def _attach():
+    return np.random.default_rng(0).normal(size=(4, 3))
+
+
+def _fd_stiffness(model, A, B, L0, h=1e-6):
+    K = np.zeros(B.shape + (3,))
+    for j in range(3):
+        bp, bm = B.copy(), B.copy()
+        bp[:, j] += h
+        bm[:, j] -= h
+        K[..., j] = (model.held(A, bp, L0).force - model.held(A, bm, L0).force) / (2 * h)
+    return K
+
+
+@pytest.mark.parametrize(
+    "model, stretch",
+    [(Catenary(3.7, 2e7), 1.001), (Catenary(3.7, np.inf), 1.002), (Elastic(2e6, 5.0), 0.999)],
+)
+def test_stiffness_is_the_derivative_of_the_force(model, stretch):
+    A, B = ANCHORS, _attach()
+    L0 = np.linalg.norm(A - B, axis=1) * stretch
+    s = model.held(A, B, L0)
+    assert s.valid.all() and not s.slack.any()
+    K = _fd_stiffness(model, A, B, L0)
+    assert np.abs(K - s.stiffness).max() <= 1e-7 * np.abs(s.stiffness).max()
+
+
+def test_catenary_ends_carry_the_cable_weight_and_match_the_profile():
+    model = Catenary(3.7, 2e7)
+    A, B = ANCHORS, _attach()
+    L0 = np.linalg.norm(A - B, axis=1) * 1.001
+    s = model.held(A, B, L0)
+    # the two end forces balance the cable's weight w L0 (one of the anchors is below B)
+    np.testing.assert_allclose((s.force + s.anchor_force)[:, 2], -3.7 * L0, rtol=1e-12)
+    np.testing.assert_allclose((s.force + s.anchor_force)[:, :2], 0, atol=1e-9)
+    # and they are the ones of the model's own profile at the same chord tension
+    d = A - B
+    span, chord = np.hypot(d[:, 0], d[:, 1]), np.linalg.norm(d, axis=1)
+    p = np.hypot(s.force[:, 0], s.force[:, 1]) * chord / span
+    st = model.state(A, B, p)
+    np.testing.assert_allclose(st.force, s.force, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(st.unstretched, L0, rtol=1e-9)
+
+
+def test_elastic_is_hooke_and_a_short_cable_is_slack():
+    model = Elastic(1e5)
+    A = np.array([[0.0, 0.0, 2.0], [0.0, 0.0, 2.0]])
+    B = np.zeros((2, 3))
+    s = model.held(A, B, [1.99, 2.01])
+    np.testing.assert_allclose(s.tension[0], 1e5 * np.log(2.0 / 1.99), rtol=1e-12)
+    np.testing.assert_allclose(s.force[0], [0, 0, s.tension[0]], rtol=1e-12)
+    assert list(s.slack) == [False, True] and s.tension[1] == 0 and (s.force[1] == 0).all()
+    bad = model.held(A, np.array([[0.0, 0.0, 2.0], [0.0, 0.0, 0.0]]), [1.0, np.nan])
+    assert not bad.valid.any() and np.isnan(bad.tension).all()
+
+
+def test_inextensible_catenary_shorter_than_its_chord_is_invalid_not_an_error():
+    model = Catenary(3.7)
+    A, B = ANCHORS[:2], _attach()[:2]
+    chord = np.linalg.norm(A - B, axis=1)
+    s = model.held(A, B, [chord[0] * 0.99, chord[1] * 1.01])
+    assert list(s.valid) == [False, True] and np.isnan(s.force[0]).all()
+
+
+def test_straight_inextensible_has_no_held_force_law():
+    with pytest.raises(CableModelError, match="elastic"):
+        Straight().held(ANCHORS, _attach(), np.ones(4))
+
+
+@pytest.mark.parametrize("name, model, stretch", [
+    ("cdpr6", Catenary(3.7, 1e8), 1.0005),
+    ("cogiro8", Elastic(1e5), 0.999),
+])  # fmt: skip
+def test_platform_wrench_derivative_matches_finite_differences(name, model, stretch):
+    robot = cablekit.load_robot(name)
+    q = robot.neutral() + np.array([0.3, -0.2, 0.1, 0.05, -0.04, 0.1])
+    geo = robot.platform_geometry(q[None])
+    L0 = np.linalg.norm(geo.anchor - geo.attach[0], axis=1) * stretch
+    hw = held_wrench(robot, model, q[None], L0)
+    # q + eps J^-1 e_k moves the platform by the twist eps e_k (to second order, which
+    # central differences cancel)
+    jinv = np.linalg.inv(geo.jacobian[0])
+    D, eps = np.zeros((6, 6)), 1e-5
+    for k in range(6):
+        dq = eps * jinv[:, k]
+        up = held_wrench(robot, model, (q + dq)[None], L0).wrench[0]
+        down = held_wrench(robot, model, (q - dq)[None], L0).wrench[0]
+        D[:, k] = (up - down) / (2 * eps)
+    assert np.abs(D - hw.dwrench[0]).max() <= 1e-6 * np.abs(D).max()
+    # the wrench itself: force sum and moments about the origin, np.cross (independent)
+    F = hw.state.force[0]
+    np.testing.assert_allclose(hw.wrench[0, :3], F.sum(0), rtol=1e-12)
+    np.testing.assert_allclose(hw.wrench[0, 3:], np.cross(geo.lever[0], F).sum(0), rtol=1e-12)

@@ -6,6 +6,7 @@ from cablekit.control.inverse_dynamics import (
     InverseDynamicsResult,
     inverse_dynamics,
 )
+from cablekit.control.simulation import Simulation, simulate
 from cablekit.control.statics import weight_test
 from cablekit.control.stiffness import Stiffness, balancing_tensions, stiffness
 from cablekit.control.stiffness_planning import maximize_stiffness, stiffness_map
@@ -18,9 +19,11 @@ __all__ = [
     "TensionDistributor",
     "TensionResult",
     "inverse_dynamics",
+    "Simulation",
     "Stiffness",
     "balancing_tensions",
     "maximize_stiffness",
+    "simulate",
     "stiffness",
     "stiffness_map",
     "weight_test",

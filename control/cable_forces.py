@@ -40,6 +40,7 @@ __all__ = [
     "end_values",
     "held_wrench",
     "incidence",
+    "platform_wrench_derivative",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -249,18 +250,48 @@ def _cross_matrices(x: FloatArray) -> FloatArray:
     return out
 
 
+def platform_wrench_derivative(
+    lever: FloatArray, force: FloatArray, stiffness: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """Wrench of forces at the attachments and its derivative with respect to the twist.
+
+    ``lever``, ``force`` ``(..., m, 3)`` [m, N] and the forces' stiffness
+    d force / d B ``(..., m, 3, 3)`` [N/m]. With ``L = [lever]x`` the
+    attachment moves by ``dp - L dtheta`` and the lever turns by
+    ``-L dtheta``, so::
+
+        wrench = sum_i [F; L F],
+        d wrench / d twist = sum_i [[K, -K L], [L K, -L K L + [F]x L]]
+
+    Returns ``(..., 6)`` and ``(..., 6, 6)``; one pose or a batch.
+    """
+    L = _cross_matrices(lever)
+    KL = stiffness @ L
+    wrench = np.concatenate(
+        [force.sum(axis=-2), (L @ force[..., None])[..., 0].sum(axis=-2)], axis=-1
+    )
+    d = np.empty(force.shape[:-2] + (6, 6))
+    d[..., :3, :3] = stiffness.sum(axis=-3)
+    d[..., :3, 3:] = -KL.sum(axis=-3)
+    d[..., 3:, :3] = (L @ stiffness).sum(axis=-3)
+    d[..., 3:, 3:] = (_cross_matrices(force) @ L - L @ KL).sum(axis=-3)
+    return wrench, d
+
+
 def held_wrench(
-    robot: CableRobot, model: CableModel, qs: FloatArray, unstretched: FloatArray
+    robot: CableRobot,
+    model: CableModel,
+    qs: FloatArray,
+    unstretched: FloatArray,
+    start: FloatArray | None = None,
 ) -> HeldWrench:
     """The wrench of held cables on a platform at ``qs`` ``(n, nq)``, and its twist derivative.
 
     ``unstretched`` ``(n, m)`` or ``(m,)`` [m] are the cables' unstretched
-    lengths (what :meth:`CableModel.held` reads). With ``L = [lever]x`` and
-    ``K`` the cable's stiffness at B (d force / d B), the attachment moves by
-    ``dp - L dtheta`` and the lever turns by ``-L dtheta``, so::
-
-        d wrench / d twist = sum_i [[K, -K L], [L K, -L K L + [F]x L]]
-
+    lengths (what :meth:`CableModel.held` reads); the wrench and its
+    derivative are :func:`platform_wrench_derivative` of the held forces.
+    ``start``: the forces on the attachments ``(n, m, 3)`` of nearby poses
+    (see :meth:`CableModel.held`).
     Entries of invalid cables are NaN (the state says which).
 
     Raises:
@@ -268,16 +299,6 @@ def held_wrench(
         CableModelError: A model without a held-cable force law.
     """
     geo = robot.platform_geometry(qs)
-    state = model.held(geo.anchor, geo.attach, unstretched)
-    F, K = state.force, state.stiffness
-    L = _cross_matrices(geo.lever)  # (n, m, 3, 3)
-    KL = K @ L
-    LK = L @ K
-    wrench = np.concatenate([F.sum(axis=1), np.einsum("nmij,nmj->ni", L, F)], axis=1)
-    n = len(F)
-    d = np.empty((n, 6, 6))
-    d[:, :3, :3] = K.sum(axis=1)
-    d[:, :3, 3:] = -KL.sum(axis=1)
-    d[:, 3:, :3] = LK.sum(axis=1)
-    d[:, 3:, 3:] = (-L @ KL + _cross_matrices(F) @ L).sum(axis=1)
+    state = model.held(geo.anchor, geo.attach, unstretched, start)
+    wrench, d = platform_wrench_derivative(geo.lever, state.force, state.stiffness)
     return HeldWrench(wrench, d, state, geo)

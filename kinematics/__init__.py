@@ -22,6 +22,7 @@ from cablekit.kinematics.cables import (
     elastic_catenary_from_h,
     inelastic_catenary,
 )
+from cablekit.kinematics.forward import ForwardResult, forward_kinematics
 from cablekit.kinematics.ik import (
     IKResult,
     Priority,
@@ -61,6 +62,8 @@ __all__ = [
     "plan_s_curve",
     "polynomial_s_curve",
     "s_curve",
+    "ForwardResult",
+    "forward_kinematics",
     "IKResult",
     "Priority",
     "solve_ik",

@@ -28,3 +28,8 @@ def test_readme_snippets_run() -> None:
     assert ik.converged  # type: ignore[attr-defined]
     assert s.k_z > 0  # type: ignore[attr-defined]
     assert move.p[-1] == 0.010  # type: ignore[attr-defined]
+    fk, sim, cog = (namespace[k] for k in ("fk", "sim", "cog"))
+    assert fk.converged[0] and fk.stable[0]  # type: ignore[attr-defined]
+    assert np.abs(fk.q[0] - cog.neutral()).max() < 1e-9  # type: ignore[attr-defined]
+    assert sim.completed and not sim.slack.any()  # type: ignore[attr-defined]
+    assert sim.q[-1, 2] > sim.q[0, 2]  # type: ignore[attr-defined]  (shorter cables lift it)

@@ -142,12 +142,20 @@ class CableModel(ABC):
         a = np.asarray(anchor, dtype=float)
         return np.zeros(a.shape[:-1])
 
-    def held(self, anchor: ArrayLike, attach: ArrayLike, unstretched: ArrayLike) -> HeldState:
+    def held(
+        self,
+        anchor: ArrayLike,
+        attach: ArrayLike,
+        unstretched: ArrayLike,
+        start: ArrayLike | None = None,
+    ) -> HeldState:
         """Cables of unstretched lengths ``unstretched`` ``(..., m)`` [m] between A and B.
 
         Models whose force follows from the end points and the unstretched
         length (elastic cables, catenaries) implement this; never raises for
-        per-entry problems (``valid = False``).
+        per-entry problems (``valid = False``). ``start``: the forces on B
+        ``(..., m, 3)`` [N] of a nearby state (an outer solve's previous
+        iterate), for models that solve for their state iteratively.
 
         Raises:
             CableModelError: The model has no force law for held cables (an

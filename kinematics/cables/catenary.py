@@ -714,56 +714,98 @@ def _solve_unstretched(
     w: FloatArray,
     inv_ea: FloatArray,
     L0: FloatArray,
+    start: tuple[FloatArray, FloatArray] | None = None,
 ) -> tuple[FloatArray, FloatArray, BoolArray]:
     """(H, V_A) of elastic catenaries of unstretched length L0, and which converged.
 
-    Never raises: an inextensible cable not longer than its chord, a span
-    <= 0, NaN or no convergence give ``ok = False`` (H, V may be anything there).
+    Newton on Irvine's equations, entry by entry (an entry stops when its own
+    step is at rounding, so its bits do not depend on the other entries),
+    from ``start`` = (H, V_A) where given and usable (finite, H > 0: a nearby
+    solution, e.g. the previous iterate of an outer solve), else from the
+    inelastic catenary of length max(L0, 1.0001 chord). Never raises: an
+    inextensible cable not longer than its chord, a span <= 0, NaN or no
+    convergence give ``ok = False`` (H, V may be anything there).
     """
+    out_shape = np.broadcast(l, h, w, inv_ea, L0).shape
+    l, h, w, inv_ea, L0 = (np.ravel(x) for x in np.broadcast_arrays(l, h, w, inv_ea, L0))  # noqa: E741
+    shape = l.shape
     chord = np.hypot(l, h)
     taut = L0 <= chord * (1.0 + 1e-9)
     usable = (l > 0) & (L0 > 0) & np.isfinite(chord) & np.isfinite(L0) & ~(taut & (inv_ea == 0))
+    H = np.full(shape, np.nan)
+    V = np.full(shape, np.nan)
+    cold = usable.copy()
+    if start is not None:
+        H0, V0 = (np.ravel(np.broadcast_to(x, out_shape)) for x in start)
+        warm = usable & np.isfinite(H0) & np.isfinite(V0) & (H0 > 0)
+        H[warm], V[warm] = H0[warm], V0[warm]
+        cold &= ~warm
     with np.errstate(all="ignore"):
-        # start: inelastic catenary of length max(L0, 1.0001 chord) (1-D Newton in lambda)
-        target = np.where(taut, chord * (1.0 + 1e-4), L0)
-        ratio = np.sqrt(np.maximum(target**2 - h**2, 0.0)) / np.where(usable, l, 1.0)
-        ratio = np.where(usable, ratio, 2.0)  # = sinh(lam)/lam
-        lam = np.sqrt(6.0 * np.maximum(ratio - 1.0, 1e-12))  # small-lambda guess
-        lam = np.where(ratio > 3.0, np.arcsinh(ratio * np.maximum(lam, 1.0)), lam)
-        for _ in range(100):
-            f = np.sinh(lam) / lam - ratio
-            df = (lam * np.cosh(lam) - np.sinh(lam)) / lam**2
-            step = f / df
-            lam = np.where(lam - step > 0, lam - step, 0.5 * lam)
-            if (np.abs(step) <= 1e-15 * lam).all():
-                break
-        ls = np.where(usable, l, 1.0)
-        H = w * ls / (2.0 * lam)
-        prof, _ = inelastic_catenary(ls, np.where(usable, h, 0.0), w, H)
-        V = prof.v_anchor
-        # a taut elastic cable: straight-string tension as the start
-        E_finite = np.where(inv_ea > 0, 1.0 / np.where(inv_ea > 0, inv_ea, 1.0), 0.0)
-        t_taut = E_finite * np.maximum(chord - L0, 0.0) / np.where(taut, L0, 1.0) + w * L0
-        H = np.where(taut, t_taut * l / chord, H)
-        V = np.where(taut, t_taut * h / chord + 0.5 * w * L0, V)
+        c = np.flatnonzero(cold)
+        if c.size:
+            H[c], V[c] = _cold_start(l[c], h[c], w[c], inv_ea[c], L0[c], chord[c], taut[c])
+        active = usable.copy()
         for _ in range(NEWTON_ITERATIONS):
-            X, Z, J = _irvine(H, V, L0, w, inv_ea)
-            rx, rz = X - l, Z - h
-            a, b, c, d = J[..., 0, 0], J[..., 0, 1], J[..., 1, 0], J[..., 1, 1]
-            det = a * d - b * c
-            dH = -(d * rx - b * rz) / det
-            dV = -(-c * rx + a * rz) / det
-            scale = np.where(H + dH <= 0.0, 0.5 * H / np.maximum(np.abs(dH), 1e-300), 1.0)
-            scale = np.minimum(scale, 1.0)
-            H, V = H + scale * dH, V + scale * dV
-            small = (np.abs(dH) <= NEWTON_TOL * H) & (
-                np.abs(dV) <= NEWTON_TOL * np.maximum(np.abs(V), H)
-            )
-            if (small | (np.hypot(rx, rz) <= NEWTON_TOL * chord) | ~usable).all():
+            a_ = np.flatnonzero(active)
+            if a_.size == 0:
                 break
+            Ha, Va, la, ha = H[a_], V[a_], l[a_], h[a_]
+            X, Z, J = _irvine(Ha, Va, L0[a_], w[a_], inv_ea[a_])
+            rx, rz = X - la, Z - ha
+            a, b, c2, d = J[:, 0, 0], J[:, 0, 1], J[:, 1, 0], J[:, 1, 1]
+            det = a * d - b * c2
+            dH = -(d * rx - b * rz) / det
+            dV = -(-c2 * rx + a * rz) / det
+            scale = np.where(Ha + dH <= 0.0, 0.5 * Ha / np.maximum(np.abs(dH), 1e-300), 1.0)
+            scale = np.minimum(scale, 1.0)
+            H[a_], V[a_] = Ha + scale * dH, Va + scale * dV
+            small = (np.abs(dH) <= NEWTON_TOL * Ha) & (
+                np.abs(dV) <= NEWTON_TOL * np.maximum(np.abs(Va), Ha)
+            )
+            done = small | (np.hypot(rx, rz) <= NEWTON_TOL * chord[a_]) | ~np.isfinite(dH + dV)
+            active[a_[done]] = False
         X, Z, _ = _irvine(H, V, L0, w, inv_ea)
         ok = usable & (H > 0) & (np.hypot(X - l, Z - h) <= 1e-9 * chord)
-    return H, V, np.asarray(ok)
+    return H.reshape(out_shape), V.reshape(out_shape), np.asarray(ok).reshape(out_shape)
+
+
+def _cold_start(
+    l: FloatArray,  # noqa: E741
+    h: FloatArray,
+    w: FloatArray,
+    inv_ea: FloatArray,
+    L0: FloatArray,
+    chord: FloatArray,
+    taut: BoolArray,
+) -> tuple[FloatArray, FloatArray]:
+    """(H, V_A) to start Newton from: the inelastic catenary of length max(L0, 1.0001 chord).
+
+    A 1-D Newton in lambda (sinh(lambda)/lambda = sqrt(L^2 - h^2) / l), entry
+    by entry; a taut elastic cable starts from the straight string's tension.
+    """
+    target = np.where(taut, chord * (1.0 + 1e-4), L0)
+    ratio = np.sqrt(np.maximum(target**2 - h**2, 0.0)) / l  # = sinh(lam)/lam
+    lam = np.sqrt(6.0 * np.maximum(ratio - 1.0, 1e-12))  # small-lambda guess
+    lam = np.where(ratio > 3.0, np.arcsinh(ratio * np.maximum(lam, 1.0)), lam)
+    active = np.ones(lam.shape, dtype=bool)
+    for _ in range(100):
+        a = np.flatnonzero(active)
+        if a.size == 0:
+            break
+        la = lam[a]
+        f = np.sinh(la) / la - ratio[a]
+        df = (la * np.cosh(la) - np.sinh(la)) / la**2
+        step = f / df
+        lam[a] = np.where(la - step > 0, la - step, 0.5 * la)
+        active[a[~(np.abs(step) > 1e-15 * la)]] = False
+    H = w * l / (2.0 * lam)
+    prof, _ = inelastic_catenary(l, h, w, H)
+    V = prof.v_anchor
+    E_finite = np.where(inv_ea > 0, 1.0 / np.where(inv_ea > 0, inv_ea, 1.0), 0.0)
+    t_taut = E_finite * np.maximum(chord - L0, 0.0) / np.where(taut, L0, 1.0) + w * L0
+    return np.where(taut, t_taut * l / chord, H), np.where(
+        taut, t_taut * h / chord + 0.5 * w * L0, V
+    )
 
 
 def plane_geometry(
@@ -1161,7 +1203,13 @@ class Catenary(CableModel):
         d = np.subtract(anchor, attach, dtype=float)
         return np.asarray(self._floor_factor * np.sqrt(np.einsum("...k,...k->...", d, d)))
 
-    def held(self, anchor: ArrayLike, attach: ArrayLike, unstretched: ArrayLike) -> HeldState:
+    def held(
+        self,
+        anchor: ArrayLike,
+        attach: ArrayLike,
+        unstretched: ArrayLike,
+        start: ArrayLike | None = None,
+    ) -> HeldState:
         """Catenaries of unstretched lengths L0 ``(..., m)`` [m] (elastic if EA is finite).
 
         Irvine's equations solved for (H, V_A) per cable; the stiffness at B
@@ -1169,7 +1217,9 @@ class Catenary(CableModel):
         plane plus the turn of that plane (H / span across it). An
         inextensible cable not longer than its chord, a vertical cable
         (span 0) or no convergence give ``valid = False``. A catenary is never
-        slack (``slack`` is all False).
+        slack (``slack`` is all False). With ``start`` (forces on B of a
+        nearby state) Newton starts there: a few iterations instead of a
+        cold start's dozens.
         """
         d = np.subtract(anchor, attach, dtype=float)
         shape = d.shape[:-1]
@@ -1178,7 +1228,11 @@ class Catenary(CableModel):
         inv_ea = np.broadcast_to(self._inv_ea, shape)
         span = np.hypot(d[..., 0], d[..., 1])
         rise = d[..., 2]
-        H, V, ok = _solve_unstretched(span, rise, w, inv_ea, L0)
+        guess = None
+        if start is not None:  # H = |F_xy| and V_A = V_B + w L0 of the nearby state
+            f0 = np.broadcast_to(np.asarray(start, dtype=float), shape + (3,))
+            guess = (np.hypot(f0[..., 0], f0[..., 1]), f0[..., 2] + w * L0)
+        H, V, ok = _solve_unstretched(span, rise, w, inv_ea, L0, guess)
         with np.errstate(all="ignore"):
             X, Z, J = _irvine(H, V, L0, w, inv_ea)
             a, b, c, e_ = J[..., 0, 0], J[..., 0, 1], J[..., 1, 0], J[..., 1, 1]

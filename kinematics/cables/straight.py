@@ -167,8 +167,16 @@ class Elastic(Straight):
         names = [self.names[i] for i in idx]
         return Elastic(self.ea[idx], self.ea_per_tension[idx], self.l_drive[idx], names)
 
-    def held(self, anchor: ArrayLike, attach: ArrayLike, unstretched: ArrayLike) -> HeldState:
+    def held(
+        self,
+        anchor: ArrayLike,
+        attach: ArrayLike,
+        unstretched: ArrayLike,
+        start: ArrayLike | None = None,
+    ) -> HeldState:
         """Held runs of unstretched length L0 ``(..., m)`` [m] (l_drive + path) between A and B.
+
+        (A closed form: ``start`` is not needed.)
 
         ``T = run_tension(|A - B|, L0)``; a run shorter than L0 is slack (no
         force, ``slack`` True). The stiffness at B is

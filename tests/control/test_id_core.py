@@ -25,21 +25,6 @@ FUZZ = 20 if os.environ.get("HYPOTHESIS_PROFILE") == "fuzz" else 1
 SINGULAR_YAW = 0.7025247687024996
 
 
-@pytest.fixture(scope="module")
-def cdpr():
-    return cablekit.load_robot("cdpr6")
-
-
-@pytest.fixture(scope="module")
-def cogiro():
-    return cablekit.load_robot("cogiro8")
-
-
-@pytest.fixture(scope="module")
-def arm():
-    return cablekit.load_robot("arm8")
-
-
 def with_cables(robot, **changes):
     cables = [dataclasses.replace(c, **changes) for c in robot.cables]
     return cablekit.CableRobot.from_urdf(

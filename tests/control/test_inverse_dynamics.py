@@ -6,7 +6,6 @@ import pytest
 import qpsolvers
 from scipy.optimize import linprog
 
-import cablekit
 from cablekit.control import CableModelKind, inverse_dynamics
 from cablekit.errors import CableModelError, ConfigurationError, TensionBoundsError
 from cablekit.kinematics import inelastic_catenary
@@ -36,16 +35,6 @@ def cogiro_circle(n=101):
     v[:, 0], v[:, 1] = -2 * om * np.sin(om * t), 2 * om * np.cos(om * t)
     a[:, 0], a[:, 1] = -2 * om**2 * np.cos(om * t), -2 * om**2 * np.sin(om * t)
     return q, v, a
-
-
-@pytest.fixture(scope="module")
-def cdpr():
-    return cablekit.load_robot("cdpr6")
-
-
-@pytest.fixture(scope="module")
-def cogiro():
-    return cablekit.load_robot("cogiro8")
 
 
 def _ends(robot, q):

@@ -39,16 +39,6 @@ def hanging_robot(mass=10.0, height=3.0, ea=1e5, span=0.0):
     return cablekit.load_robot(urdf, [cable], gravity=G)
 
 
-@pytest.fixture(scope="module")
-def cdpr():
-    return cablekit.load_robot("cdpr6")
-
-
-@pytest.fixture(scope="module")
-def arm():
-    return cablekit.load_robot("arm8")
-
-
 def _crossings(t, x):
     """Times of the upward zero crossings of x(t), linear between samples."""
     k = np.flatnonzero((x[:-1] < 0) & (x[1:] >= 0))

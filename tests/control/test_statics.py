@@ -16,11 +16,6 @@ L_DRIVE = 0.5  # [m] arm8 spec
 
 
 @pytest.fixture(scope="module")
-def arm():
-    return cablekit.load_robot("arm8")
-
-
-@pytest.fixture(scope="module")
 def arm_c5():
     """arm8 with EA(T) = EA0 + 5 T."""
     base = cablekit.load_robot("arm8")

@@ -23,11 +23,6 @@ EA = 2.8e4  # [N] arm8 spec
 L_DRIVE = 0.5  # [m] arm8 spec
 
 
-@pytest.fixture(scope="module")
-def arm():
-    return cablekit.load_robot("arm8")
-
-
 def arm_with_c(c):
     """arm8 with ``ea_per_tension = c`` [-] on every cable."""
     base = cablekit.load_robot("arm8")

@@ -5,16 +5,10 @@ import csv
 import numpy as np
 import pytest
 
-import cablekit
 from cablekit.control import maximize_stiffness, stiffness, stiffness_map
 from cablekit.control.stiffness_planning import PLANNING_TARGET, StiffnessObjective
 from cablekit.errors import StiffnessError
 from cablekit.kinematics.ik import pose_error, target_pose
-
-
-@pytest.fixture(scope="module")
-def arm():
-    return cablekit.load_robot("arm8")
 
 
 @pytest.fixture(scope="module")

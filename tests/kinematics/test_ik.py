@@ -12,11 +12,6 @@ from cablekit.kinematics.ik import ACTIVE_LIMIT_TOLERANCE
 
 
 @pytest.fixture(scope="module")
-def arm():
-    return cablekit.load_robot("arm8")
-
-
-@pytest.fixture(scope="module")
 def solutions(arm):
     return [solve_ik(arm, PLANNING_TARGET, elbow=c) for c in control_points()]
 

@@ -7,16 +7,6 @@ import cablekit
 from cablekit.errors import ConfigurationError
 
 
-@pytest.fixture(scope="module")
-def arm():
-    return cablekit.load_robot("arm8")
-
-
-@pytest.fixture(scope="module")
-def cdpr():
-    return cablekit.load_robot("cdpr6")
-
-
 def random_arm_q(n, seed=0):
     return np.random.default_rng(seed).uniform(-0.6, 0.6, (n, 8))
 

@@ -1,7 +1,7 @@
 """Motor and sensor drivers, emulators, the control loop and logging."""
 
-from cablekit.hardware import c610
-from cablekit.hardware.emulator import C610Emulator
+from cablekit.hardware import budget, c610
+from cablekit.hardware.emulator import C610Emulator, EmulatedGroup
 from cablekit.hardware.log import CsvLog
 from cablekit.hardware.loop import (
     LoopStatus,
@@ -10,8 +10,9 @@ from cablekit.hardware.loop import (
     TensionLoop,
     TensionOutput,
 )
-from cablekit.hardware.motors import C610Group
+from cablekit.hardware.motors import C610Group, MotorGroup
 from cablekit.hardware.plant import CablePlant, CableRig, SimulatedTensionSensor
+from cablekit.hardware.polling import PolledSensor, SensorPoller
 from cablekit.hardware.sensors import (
     DataType,
     ModbusTensionSensor,
@@ -28,16 +29,21 @@ __all__ = [
     "CableRig",
     "CsvLog",
     "DataType",
+    "EmulatedGroup",
     "LoopStatus",
     "ModbusTensionSensor",
+    "MotorGroup",
+    "PolledSensor",
     "PositionGains",
     "RegisterKind",
     "RegisterMap",
+    "SensorPoller",
     "SimulatedTensionSensor",
     "TensionInput",
     "TensionLoop",
     "TensionOutput",
     "TensionSensor",
     "WordOrder",
+    "budget",
     "c610",
 ]

@@ -25,7 +25,15 @@ current at zero until :meth:`TensionLoop.reset`). Cablekit errors become the
 FAULT status (the error is in ``output.error`` and :attr:`TensionLoop.fault`);
 any other exception (a bug, ``KeyboardInterrupt``) is re-raised after the
 zero current. Used as a context manager the loop also zeroes the current and
-closes the log on exit.
+closes the log on exit (:meth:`TensionLoop.close` is idempotent).
+
+One writer per drive: a group is driven by one loop at a time (a second
+loop on the same group is refused until the first is closed), because the
+loop sends the whole group's currents, zero for the ESCs it does not drive.
+The loop talks to any :class:`~cablekit.hardware.MotorGroup`; the time it
+takes to fail is bounded by the group's and the sensor's reads, so give it
+a group whose ``timeout`` is below the period and a sensor that does not
+block (:class:`~cablekit.hardware.SensorPoller`).
 
 Convention: positive travel pulls the cable in (raises its tension).
 """
@@ -34,16 +42,17 @@ from __future__ import annotations
 
 import enum
 import math
+import weakref
 from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
 from typing import NamedTuple
 
 from cablekit.control.admittance import Admittance
-from cablekit.errors import CablekitError, CommandRangeError, SensorError
+from cablekit.errors import CablekitError, CommandRangeError, HardwareError, SensorError
 from cablekit.hardware.c610 import MAX_CURRENT
 from cablekit.hardware.log import CsvLog
-from cablekit.hardware.motors import C610Group
+from cablekit.hardware.motors import MotorGroup
 from cablekit.hardware.sensors import TensionSensor
 
 __all__ = [
@@ -68,6 +77,10 @@ LOG_COLUMNS = (
     "current",
     "status",
 )
+
+
+#: The loop that drives each group (one writer per group, released on close).
+_DRIVEN: weakref.WeakKeyDictionary[MotorGroup, TensionLoop] = weakref.WeakKeyDictionary()
 
 
 def _number(value: object) -> float:
@@ -165,7 +178,8 @@ class TensionLoop:
     """Tension control of the cable on ESC ``esc_id`` of ``motors``.
 
     Args:
-        motors: The ESC group (other ESCs of the group get zero current).
+        motors: The drives (other drives of the group get zero current); one
+            loop per group.
         sensor: The cable's tension sensor.
         admittance: The force-error admittance; its ``dt`` is the loop period.
         esc_id: The ESC that drives this cable (default: the group's first).
@@ -177,9 +191,11 @@ class TensionLoop:
         flush_every: Block size of a log created from a path [samples].
     """
 
+    closed: bool  #: whether :meth:`close` has run
+
     def __init__(
         self,
-        motors: C610Group,
+        motors: MotorGroup,
         sensor: TensionSensor,
         admittance: Admittance,
         *,
@@ -195,7 +211,7 @@ class TensionLoop:
         self.admittance = admittance
         self.esc_id = motors.esc_ids[0] if esc_id is None else esc_id
         if self.esc_id not in motors.esc_ids:
-            raise CommandRangeError("esc_id", esc_id, f"one of the group's {motors.esc_ids}")
+            raise CommandRangeError("esc_id", esc_id, f"one of the group's {list(motors.esc_ids)}")
         self._slot = motors.esc_ids.index(self.esc_id)
         self.gains = gains or PositionGains()
         lo, hi = travel_limits
@@ -210,6 +226,15 @@ class TensionLoop:
             log = CsvLog(log, LOG_COLUMNS, flush_every=flush_every)
         self.log = log
         self.dt = admittance.dt
+        driver = _DRIVEN.get(motors)
+        if driver is not None and not driver.closed:
+            raise HardwareError(
+                f"the group of ESC {list(motors.esc_ids)} is already driven by the TensionLoop of "
+                f"ESC {driver.esc_id}; valid: one loop per group (close that loop first, or "
+                "give this loop a group of its own on ESCs of another command frame)"
+            )
+        _DRIVEN[motors] = self
+        self.closed = False
         self.reset()
 
     def reset(self) -> None:
@@ -338,10 +363,19 @@ class TensionLoop:
         self.motors.stop()
 
     def close(self) -> None:
-        """Zero current, then flush and close the log."""
+        """Zero current, then flush and close the log, and release the group (idempotent).
+
+        Raises:
+            HardwareError: The zero could not be sent (first call only).
+        """
+        if self.closed:
+            return
+        self.closed = True
         try:
             self.stop()
         finally:
+            if _DRIVEN.get(self.motors) is self:
+                del _DRIVEN[self.motors]
             if self.log is not None:
                 self.log.close()
 

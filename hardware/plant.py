@@ -19,18 +19,14 @@ is (near the 800 N bound the load would take 0.7 A and should be modelled).
 
 from __future__ import annotations
 
-import itertools
 import math
-import os
 
-import can
 import numpy as np
 from numpy.typing import ArrayLike
 
 from cablekit.errors import HardwareError
 from cablekit.hardware.c610 import COUNTS_PER_TURN, GEAR_RATIO, LEAD
-from cablekit.hardware.emulator import C610Emulator
-from cablekit.hardware.motors import C610Group
+from cablekit.hardware.emulator import C610Emulator, EmulatedGroup
 from cablekit.hardware.sensors import DEFAULT_VALID_RANGE, check_reading
 
 __all__ = ["CablePlant", "CableRig", "SimulatedTensionSensor", "arm8_cable_stiffness"]
@@ -138,9 +134,10 @@ class SimulatedTensionSensor:
 class CableRig:
     """A simulated cable on one emulated motor, over a fresh python-can virtual bus.
 
-    Holds the two ends of the bus (``host`` for the controller, ``drives`` for
-    the emulator), the :class:`~cablekit.hardware.C610Emulator`, a
-    :class:`~cablekit.hardware.C610Group` of the one ESC, the
+    Holds ``motors``, an :class:`~cablekit.hardware.EmulatedGroup` of the one
+    ESC (with the two ends of the bus, ``host`` for the controller and
+    ``drives`` for the emulator, and the
+    :class:`~cablekit.hardware.C610Emulator`), the
     :class:`CablePlant` and its :class:`SimulatedTensionSensor`. Call
     :meth:`tick` once per control sample, before the controller reads.
 
@@ -154,8 +151,6 @@ class CableRig:
         name: The sensor's name.
     """
 
-    _channels = itertools.count()
-
     def __init__(
         self,
         stiffness: float,
@@ -166,22 +161,20 @@ class CableRig:
         seed: int = 0,
         name: str = "simulated",
     ) -> None:
-        channel = f"cablekit-rig-{os.getpid()}-{next(self._channels)}"
-        self.host = can.Bus(interface="virtual", channel=channel)
-        self.drives = can.Bus(interface="virtual", channel=channel)
-        self.emulator = C610Emulator(self.drives, [esc_id])
-        self.motors = C610Group(self.host, [esc_id])
+        self.motors = EmulatedGroup([esc_id])
+        self.host = self.motors.host
+        self.drives = self.motors.drives
+        self.emulator: C610Emulator = self.motors.emulator
         self.plant = CablePlant(self.emulator, esc_id, stiffness, slack)
         self.sensor = SimulatedTensionSensor(self.plant, name, noise, resolution, seed=seed)
 
     def tick(self, dt: float = 1e-3) -> None:
         """Advance the emulated motor by ``dt`` [s] (it answers with feedback)."""
-        self.emulator.step(dt)
+        self.motors.tick(dt)
 
     def close(self) -> None:
-        """Shut both ends of the bus down."""
-        self.host.shutdown()
-        self.drives.shutdown()
+        """Zero the current and shut both ends of the bus down (idempotent)."""
+        self.motors.close()
 
     def __enter__(self) -> CableRig:
         return self

@@ -19,7 +19,18 @@ gateways, tests on loopback). Every failure is a cablekit error naming the
 sensor: no answer -> :class:`~cablekit.HardwareTimeout` (a frame that fails
 its CRC is dropped by the framer and shows up as no answer); an exception
 reply, a short reply, a NaN or a reading outside ``valid_range`` ->
-:class:`~cablekit.SensorError` with the valid range.
+:class:`~cablekit.SensorError` with the valid range. A reply whose function
+code is not the request's is refused (a SensorError). RTU has no
+transaction id, so a reply that comes after its timeout would be taken for
+the answer to the next request: after a timeout the sensor closes its
+connection (dropping whatever is in flight) and reconnects on the next read.
+A reading whose registers stay identical for ``frozen_after`` reads in a row
+is refused as a frozen sensor (a live load cell's last count moves with its
+noise; an ASSUMPTION to check on the real sensor, or pass ``None``).
+
+For a control loop, do not read a sensor from the loop: a silent sensor
+blocks for its whole timeout. Poll it from
+:class:`~cablekit.hardware.SensorPoller` and read the newest sample.
 
 Timing: a read of two registers is 8 request + 9 reply bytes; at 9600 baud
 that is 18 ms of line time (1.5 ms at 115 200 baud), which bounds the rate
@@ -217,6 +228,8 @@ class ModbusTensionSensor:
         name: The sensor's name in messages (e.g. the cable it measures).
         valid_range: Readings accepted [N], ``(min, max)``.
         timeout: The client's answer timeout [s], quoted in timeout errors.
+        frozen_after: Identical readings in a row that make the sensor frozen
+            [-] (``None``: never).
     """
 
     def __init__(
@@ -227,6 +240,7 @@ class ModbusTensionSensor:
         name: str = "tension",
         valid_range: tuple[float, float] = DEFAULT_VALID_RANGE,
         timeout: float = 0.05,
+        frozen_after: int | None = 250,
     ) -> None:
         lo, hi = (float(v) for v in valid_range)
         if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
@@ -236,7 +250,10 @@ class ModbusTensionSensor:
         self.name = name
         self.valid_range = (lo, hi)
         self.timeout = timeout
+        self.frozen_after = frozen_after
         self.last: float | None = None
+        self._previous: list[int] | None = None
+        self._repeats = 0
 
     @property
     def label(self) -> str:
@@ -256,6 +273,7 @@ class ModbusTensionSensor:
         timeout: float = 0.05,
         name: str = "tension",
         valid_range: tuple[float, float] = DEFAULT_VALID_RANGE,
+        frozen_after: int | None = 250,
     ) -> ModbusTensionSensor:
         """A sensor on the RS485 adapter at ``port`` (e.g. ``/dev/ttyUSB0``); needs pyserial."""
         if importlib.util.find_spec("serial") is None:
@@ -275,7 +293,14 @@ class ModbusTensionSensor:
             timeout=timeout,
             retries=0,
         )
-        return cls(client, register_map, name=name, valid_range=valid_range, timeout=timeout)
+        return cls(
+            client,
+            register_map,
+            name=name,
+            valid_range=valid_range,
+            timeout=timeout,
+            frozen_after=frozen_after,
+        )
 
     @classmethod
     def tcp(
@@ -287,15 +312,26 @@ class ModbusTensionSensor:
         timeout: float = 0.05,
         name: str = "tension",
         valid_range: tuple[float, float] = DEFAULT_VALID_RANGE,
+        frozen_after: int | None = 250,
     ) -> ModbusTensionSensor:
         """A sensor behind an RTU-over-TCP link (serial server, gateway, loopback test)."""
         from pymodbus import FramerType
         from pymodbus.client import ModbusTcpClient
 
         client = ModbusTcpClient(host, port=port, framer=FramerType.RTU, timeout=timeout, retries=0)
-        return cls(client, register_map, name=name, valid_range=valid_range, timeout=timeout)
+        return cls(
+            client,
+            register_map,
+            name=name,
+            valid_range=valid_range,
+            timeout=timeout,
+            frozen_after=frozen_after,
+        )
 
     def _timeout(self) -> HardwareTimeout:
+        # A reply may still be on its way: drop the connection so that it
+        # cannot be taken for the answer to the next request.
+        self.client.close()
         return HardwareTimeout("tension sensor", [self.label], self.timeout)
 
     def read_registers(self) -> list[int]:
@@ -317,7 +353,7 @@ class ModbusTensionSensor:
         )
         try:
             reply = read(regs.address, count=regs.size, device_id=regs.unit_id)
-        except ModbusException:
+        except (ModbusException, OSError):
             raise self._timeout() from None
         where = f"{regs.kind.name.lower()} registers {regs.address}..{regs.address + regs.size - 1}"
         if reply.isError():
@@ -327,6 +363,15 @@ class ModbusTensionSensor:
                 f"exception reply (code {code}) reading {where}",
                 code,
                 "a register map that matches the sensor",
+            )
+        if reply.function_code != regs.kind.value:
+            self.client.close()  # out of step with the sensor: start afresh
+            raise SensorError(
+                self.label,
+                f"reply with function code {reply.function_code} to a function-code "
+                f"{regs.kind.value} request ({where})",
+                reply.function_code,
+                f"function code {regs.kind.value}",
             )
         registers = list(reply.registers)
         if len(registers) != regs.size:
@@ -339,8 +384,19 @@ class ModbusTensionSensor:
         return registers
 
     def read(self) -> float:
-        """One tension reading [N], checked against ``valid_range``."""
-        value = self.register_map.decode(self.read_registers())
+        """One tension reading [N], checked against ``valid_range`` and for a frozen sensor."""
+        registers = self.read_registers()
+        self._repeats = self._repeats + 1 if registers == self._previous else 1
+        self._previous = registers
+        value = self.register_map.decode(registers)
+        if self.frozen_after is not None and self._repeats >= self.frozen_after:
+            raise SensorError(
+                self.label,
+                f"frozen: the same reading ({value:.6g} N, registers {registers}) "
+                f"{self._repeats} times in a row",
+                value,
+                f"fewer than {self.frozen_after} identical readings in a row",
+            )
         self.last = check_reading(self.label, value, self.valid_range)
         return self.last
 

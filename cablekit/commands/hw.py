@@ -10,6 +10,13 @@ By default both run against the C610 emulator on a python-can ``virtual``
 bus (no hardware needed). ``--interface socketcan --channel can0`` talks to
 real drives (the bus at 1 Mbit/s, set up with ``ip link``); the selftest
 then turns the motors briefly: leave the cables slack or the arm free.
+
+``hw budget`` prints the physical budget (:mod:`cablekit.hardware.budget`):
+each CAN bus' load, nominal and with worst-case bit stuffing, for the given
+drives per bus and command rates, and each RS485 line's per-sensor sample
+rate and age for the given sensors and line counts. Exit code 1 when a row
+is refused (worst case > 100 % or nominal > 90 %, or a sensor rate below
+``--sensor-rate``).
 """
 
 from __future__ import annotations
@@ -78,7 +85,7 @@ def open_drives(interface: str, channel: str | None, esc_ids: Sequence[int]) -> 
         if interface == "virtual":
             name = channel or f"cablekit-hw-{os.getpid()}-{next(_channels)}"
             host = can.Bus(interface="virtual", channel=name)
-            drives = can.Bus(interface="virtual", channel=name)
+            drives = can.Bus(interface="virtual", channel=name, preserve_timestamps=True)
             buses += [host, drives]
             emulator = C610Emulator(drives, esc_ids)
         elif interface == "socketcan":
@@ -110,7 +117,8 @@ def open_drives(interface: str, channel: str | None, esc_ids: Sequence[int]) -> 
     in_main = threading.current_thread() is threading.main_thread()
     previous = signal.signal(signal.SIGINT, on_sigint) if in_main else None
     try:
-        yield Drives(C610Group(host, esc_ids, timeout=0.05), tick, emulator)
+        clock = time.time if emulator is None else emulator.clock  # emulated feedback: its time
+        yield Drives(C610Group(host, esc_ids, timeout=0.05, clock=clock), tick, emulator)
     finally:
         for bus in buses:
             bus.shutdown()
@@ -241,6 +249,78 @@ def _run_monitor(args: argparse.Namespace) -> int:
     return 0
 
 
+def _run_budget(args: argparse.Namespace) -> int:
+    import warnings
+
+    from cablekit.hardware import budget
+
+    refused = 0
+    print(
+        f"CAN bus load: {args.bitrate / 1e3:g} kbit/s, C610 feedback {budget.FEEDBACK_RATE:g} Hz "
+        f"per drive, 8-byte frames {budget.can_frame_bits(8)} bits nominal, "
+        f"{budget.can_frame_bits(8, worst_case=True)} worst case"
+    )
+    print(
+        f"{'drives/bus':>10} {'command Hz':>10} {'frames/s':>9} {'nominal':>8} "
+        f"{'worst':>8}  verdict"
+    )
+    for drives in args.drives:
+        for rate in args.command_rate:
+            load = budget.can_bus_load(drives, command_rate=rate, bitrate=args.bitrate)
+            verdict = load.verdict
+            try:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")
+                    budget.check_bus_load(load)
+            except HardwareError:
+                refused += 1
+                over = []
+                if load.worst_case > budget.WORST_LIMIT:
+                    over.append(f"worst case > {budget.WORST_LIMIT:.0%}")
+                if load.nominal > budget.NOMINAL_LIMIT:
+                    over.append(f"nominal > {budget.NOMINAL_LIMIT:.0%}")
+                verdict = f"REFUSED ({', '.join(over)})"
+            print(
+                f"{drives:>10} {rate:>10g} {load.frames_per_second:>9g} {load.nominal:>8.1%} "
+                f"{load.worst_case:>8.1%}  {verdict}"
+            )
+    period = budget.modbus_transaction_time(args.baud)
+    print(
+        f"\nRS485 Modbus RTU: {args.sensors} sensors at {args.baud:g} baud, 2-register reads "
+        f"(8 + 9 bytes, 3.5-character gaps, 11 bits/character): {period * 1e3:.3f} ms per read"
+    )
+    print(
+        f"{'lines':>5} {'sensors/line':>12} {'reads/s':>8} {'Hz/sensor':>10} "
+        f"{'max age ms':>10}  verdict"
+    )
+    for lines in args.lines:
+        rows = budget.rs485_budget(args.sensors, args.baud, lines)
+        worst = min(rows, key=lambda r: r.sample_rate)
+        verdict = "ok"
+        if args.sensor_rate is not None and worst.sample_rate < args.sensor_rate:
+            refused += 1
+            verdict = f"REFUSED (below {args.sensor_rate:g} Hz)"
+        print(
+            f"{lines:>5} {worst.sensors:>12} {worst.line_rate:>8.1f} {worst.sample_rate:>10.1f} "
+            f"{worst.max_age * 1e3:>10.1f}  {verdict}"
+        )
+    return 1 if refused else 0
+
+
+def _positive_int(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{value}; valid: an integer >= 1")
+    return value
+
+
+def _positive_float(text: str) -> float:
+    value = float(text)
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"{value!r}; valid: finite and > 0")
+    return value
+
+
 def _esc_id(text: str) -> int:
     from cablekit.hardware.c610 import MAX_ESCS
 
@@ -312,3 +392,50 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="current the emulated motors run at [A] (virtual only; default 0)",
     )
     mon.set_defaults(run=_run_monitor)
+    bud = sub.add_parser(
+        "budget",
+        help="CAN bus load and RS485 sensor rates of a rig configuration (computed, no hardware)",
+        description="Print each CAN bus' load (nominal and worst-case bit stuffing) and each "
+        "RS485 line's per-sensor sample rate and age. Exit code 1 if a row is refused.",
+    )
+    bud.add_argument(
+        "--drives",
+        type=_esc_id,
+        nargs="+",
+        default=[6],
+        metavar="N",
+        help="C610 drives per bus, 1..8 (default 6, the arm's 12 on 2 buses)",
+    )
+    bud.add_argument(
+        "--command-rate",
+        type=_positive_float,
+        nargs="+",
+        default=[500.0],
+        metavar="HZ",
+        help="loop (command frame) rates [Hz] (default 500)",
+    )
+    bud.add_argument(
+        "--bitrate", type=_positive_float, default=1e6, help="CAN bitrate [bit/s] (default 1e6)"
+    )
+    bud.add_argument(
+        "--sensors", type=_positive_int, default=12, help="tension sensors in all (default 12)"
+    )
+    bud.add_argument(
+        "--baud", type=_positive_float, default=115200.0, help="RS485 baud rate (default 115200)"
+    )
+    bud.add_argument(
+        "--lines",
+        type=_positive_int,
+        nargs="+",
+        default=[1, 2, 3],
+        metavar="N",
+        help="RS485 line counts to tabulate (default 1 2 3)",
+    )
+    bud.add_argument(
+        "--sensor-rate",
+        type=_positive_float,
+        default=None,
+        metavar="HZ",
+        help="refuse a line whose sensors are sampled below this rate [Hz]",
+    )
+    bud.set_defaults(run=_run_budget)

@@ -68,7 +68,8 @@ def test_selftest_fails_when_an_esc_is_silent() -> None:
         ("drives answer", False),
         ("zero on exit", False),
     ]
-    assert "no answer from ESC 3 within 20 ms" in checks[0].detail
+    assert "no answer from ESC 3 on bus " in checks[0].detail
+    assert "(no feedback yet) within 20 ms" in checks[0].detail
     assert drives.emulator.motors[1].current == 0.0  # zero was sent although ESC 3 never answered
 
 
@@ -117,3 +118,44 @@ def test_open_drives_shuts_the_bus_down() -> None:
         drives.motors.bus.send(
             can.Message(arbitration_id=0x200, data=bytes(8), is_extended_id=False)
         )
+
+
+def test_budget_prints_both_tables(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["hw", "budget"]) == 0
+    out = capsys.readouterr().out
+    assert re.search(r"^\s+6\s+500\s+7000\s+77\.7%\s+94\.5%\s+ok$", out, re.M), out
+    assert "2.292 ms per read" in out
+    for lines, per_line, rate, age in (
+        (1, 12, 36.4, 29.8),
+        (2, 6, 72.7, 16.0),
+        (3, 4, 109.1, 11.5),
+    ):
+        assert re.search(rf"^\s+{lines}\s+{per_line}\s+436\.4\s+{rate}\s+{age}\s+ok$", out, re.M), (
+            out
+        )
+
+
+def test_budget_refuses_seven_drives_at_1_khz(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["hw", "budget", "--drives", "6", "7", "--command-rate", "1000"]) == 1
+    out = capsys.readouterr().out
+    assert re.search(
+        r"^\s+6\s+1000\s+8000\s+88\.8%\s+108\.0%\s+REFUSED \(worst case > 100%\)$", out, re.M
+    )
+    assert re.search(
+        r"^\s+7\s+1000\s+9000\s+99\.9%\s+121\.5%\s+REFUSED \(worst case > 100%, nominal > 90%\)$",
+        out,
+        re.M,
+    ), out
+
+
+def test_budget_sensor_rate(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["hw", "budget", "--lines", "1", "3", "--sensor-rate", "100"]) == 1
+    out = capsys.readouterr().out
+    assert re.search(r"^\s+1\s+12 .*REFUSED \(below 100 Hz\)$", out, re.M)
+    assert re.search(r"^\s+3\s+4 .*ok$", out, re.M)
+
+
+def test_hw_help_lists_budget(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit):
+        main(["hw", "--help"])
+    assert "budget" in capsys.readouterr().out

@@ -129,7 +129,10 @@ def test_group_timeout_names_missing_escs(buses: tuple[can.BusABC, can.BusABC]) 
     emulator = C610Emulator(drives, [1])  # ESC 2 is absent
     group = C610Group(host, [1, 2], timeout=0.02)
     emulator.step()
-    with pytest.raises(HardwareTimeout, match=r"no answer from ESC 2 within 20 ms"):
+    with pytest.raises(
+        HardwareTimeout,
+        match=r"no answer from ESC 2 on bus .*cablekit-test-\d+ \(no feedback yet\) within 20 ms",
+    ):
         group.read_feedback()
 
 

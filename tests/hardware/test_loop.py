@@ -263,7 +263,8 @@ def test_motor_timeout_faults(rig: CableRig) -> None:
     loop = TensionLoop(rig.motors, rig.sensor, _admittance())
     out = loop.update(TensionInput(4.0))  # no tick: no feedback frame
     assert out.status is LoopStatus.FAULT
-    assert "HardwareTimeout: no answer from ESC 1 within 10 ms" in out.error
+    assert "HardwareTimeout: no answer from ESC 1 on bus " in out.error
+    assert "(no feedback yet) within 1 ms" in out.error
 
 
 def test_sensor_range_error_from_the_simulated_sensor(rig: CableRig) -> None:

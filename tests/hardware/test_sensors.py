@@ -13,6 +13,7 @@ import os
 import select
 import struct
 import threading
+import time
 import tty
 from collections.abc import Iterator
 
@@ -23,6 +24,8 @@ from pymodbus.simulator import DataType as SimType
 from pymodbus.simulator import SimData, SimDevice
 
 from cablekit import HardwareTimeout, SensorError
+from cablekit.control import Admittance
+from cablekit.hardware import EmulatedGroup, LoopStatus, SensorPoller, TensionInput, TensionLoop
 from cablekit.hardware.sensors import (
     DataType,
     ModbusTensionSensor,
@@ -43,6 +46,7 @@ class LoopbackServer:
         self.input = [0] * SIZE
         self.delay = 0.0  # [s] before answering
         self.corrupt_crc = False
+        self.reply_function: int | None = None  # rewrite the replies' function code
         self.loop = asyncio.new_event_loop()
         self._ready = threading.Event()
         self._thread = threading.Thread(target=self._run, args=(unit_id,), name="modbus-test")
@@ -57,6 +61,9 @@ class LoopbackServer:
             await asyncio.sleep(self.delay)
 
     def _trace(self, sending: bool, data: bytes) -> bytes:
+        if sending and self.reply_function is not None:
+            body = bytes([data[0], self.reply_function]) + data[2:-2]
+            data = body + struct.pack("<H", _crc16(body))
         if sending and self.corrupt_crc:
             return data[:-1] + bytes([data[-1] ^ 0xFF])
         return data
@@ -288,3 +295,91 @@ def test_serial_reply_with_a_bad_crc_times_out(pty_device: PtyDevice) -> None:
             HardwareTimeout, match=r"tension sensor 'm2_c1' \(unit 1\) within 100 ms"
         ):
             sensor.read()
+
+
+# -- issue 12: replies checked, late replies dropped, frozen and silent sensors --------------
+
+
+def test_a_reply_with_the_wrong_function_code_is_refused() -> None:
+    server = LoopbackServer()
+    server.holding[0:2] = [0, 400]
+    server.reply_function = 4
+    try:
+        with ModbusTensionSensor.tcp("127.0.0.1", server.port, name="m1_c0") as sensor:
+            with pytest.raises(
+                SensorError,
+                match=r"'m1_c0' \(unit 1\): reply with function code 4 to a function-code 3 "
+                r"request \(holding registers 0..1\); valid: function code 3",
+            ):
+                sensor.read()
+    finally:
+        server.stop()
+
+
+def test_a_late_reply_is_not_the_answer_to_the_next_request() -> None:
+    server = LoopbackServer()
+    server.holding[0:2] = [0, 400]  # 4 N
+    try:
+        with ModbusTensionSensor.tcp(
+            "127.0.0.1", server.port, name="m1_c0", timeout=0.05
+        ) as sensor:
+            server.delay = 0.08
+            with pytest.raises(HardwareTimeout, match="'m1_c0'"):
+                sensor.read()
+            time.sleep(0.06)  # the late 4 N reply has arrived
+            server.delay = 0.0
+            server.holding[0:2] = [0, 900]  # 9 N
+            assert sensor.read() == pytest.approx(9.0)
+    finally:
+        server.stop()
+
+
+def test_a_frozen_sensor_is_refused() -> None:
+    server = LoopbackServer()
+    server.holding[0:2] = [0, 500]
+    try:
+        with ModbusTensionSensor.tcp(
+            "127.0.0.1", server.port, name="m1_c0", frozen_after=300
+        ) as sensor:
+            for _ in range(299):
+                assert sensor.read() == pytest.approx(5.0)
+            with pytest.raises(
+                SensorError,
+                match=r"'m1_c0' \(unit 1\): frozen: the same reading \(5 N, registers \[0, 500\]\) "
+                r"300 times in a row; valid: fewer than 300",
+            ):
+                sensor.read()
+            server.holding[0:2] = [0, 501]
+            assert sensor.read() == pytest.approx(5.01)
+    finally:
+        server.stop()
+
+
+def test_a_silent_sensor_faults_within_one_period() -> None:
+    server = LoopbackServer()
+    server.holding[0:2] = [0, 400]
+    sensor = ModbusTensionSensor.tcp("127.0.0.1", server.port, name="m1_c0", timeout=0.05)
+    try:
+        with EmulatedGroup([1]) as motors, SensorPoller([sensor], max_age=0.02) as poller:
+            poller.wait_ready(2.0)
+            loop = TensionLoop(motors, poller["m1_c0"], Admittance(20.0, 2000.0, 0.0, 1e-3))
+            motors.tick()
+            assert loop.update(TensionInput(4.0)).status is LoopStatus.WORKING
+            server.delay = 0.3  # the sensor goes silent
+            deadline = time.monotonic() + 5.0
+            worst = 0.0
+            while time.monotonic() < deadline:
+                motors.tick()
+                start = time.perf_counter()
+                out = loop.update(TensionInput(4.0))
+                worst = max(worst, time.perf_counter() - start)
+                if out.status is LoopStatus.FAULT:
+                    break
+                time.sleep(1e-3)
+            assert out.status is LoopStatus.FAULT and out.current == 0.0
+            assert "tension sensor 'm1_c0'" in out.error and "valid: <= 20 ms" in out.error
+            assert worst < 0.02  # no update waited for the sensor (before: 51 ms)
+            server.delay = 0.0
+    finally:
+        sensor.close()
+        server.stop()

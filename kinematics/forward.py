@@ -48,7 +48,9 @@ the cable and the value, never an exception.
 
 from __future__ import annotations
 
-from typing import Any, NamedTuple
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any, Generic, NamedTuple, TypeVar
 
 import numpy as np
 import pinocchio as pin
@@ -292,20 +294,14 @@ class _Problem:
     def lengths(self, unstretched: ArrayLike) -> tuple[FloatArray, BoolArray, dict[int, str]]:
         """Lengths as ``(n, m)``, which samples are usable and why the others are not."""
         robot, m = self.robot, self.robot.num_cables
-        try:
-            arr = np.asarray(unstretched, dtype=float)
-        except (TypeError, ValueError):
-            raise ConfigurationError(
-                f"{robot.name}: unstretched must be an array of numbers [m], got "
-                f"{type(unstretched).__name__}"
-            ) from None
+        arr = self.numbers("unstretched", unstretched, "m")
         if arr.ndim not in (1, 2) or arr.shape[-1] != m:
             raise ConfigurationError(
                 f"{robot.name}: unstretched must have shape ({m},) or (n, {m}) [m]; got {arr.shape}"
             )
         L0 = np.array(arr.reshape(-1, m))
         good = np.isfinite(L0) & (L0 > 0)
-        ok = good.all(axis=1)
+        ok = np.asarray(good.all(axis=1))
         why = {}
         for k in np.flatnonzero(~ok):
             i = int(np.argmin(good[k]))
@@ -315,6 +311,16 @@ class _Problem:
             )
         L0[~ok] = 1.0  # placeholders, never used for a result
         return L0, ok, why
+
+    def numbers(self, name: str, value: ArrayLike, unit: str) -> FloatArray:
+        """``value`` as a float array, or a ConfigurationError naming ``name`` and its ``unit``."""
+        try:
+            return np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            raise ConfigurationError(
+                f"{self.robot.name}: {name} must be an array of numbers [{unit}], got "
+                f"{type(value).__name__}"
+            ) from None
 
     def starts(self, q0: ArrayLike | None, n: int) -> FloatArray:
         robot = self.robot
@@ -332,13 +338,7 @@ class _Problem:
         robot = self.robot
         if wrench is None:
             return np.zeros((n, 6))
-        try:
-            arr = np.asarray(wrench, dtype=float)
-        except (TypeError, ValueError):
-            raise ConfigurationError(
-                f"{robot.name}: wrench must be an array of numbers [N, N m], got "
-                f"{type(wrench).__name__}"
-            ) from None
+        arr = self.numbers("wrench", wrench, "N, N m")
         if arr.ndim not in (1, 2) or arr.shape[-1] != 6 or (arr.ndim == 2 and len(arr) != n):
             raise ConfigurationError(
                 f"{robot.name}: wrench must have shape (6,) or ({n}, 6) [N, N m]; got {arr.shape}"
@@ -366,14 +366,21 @@ class _Problem:
         for k, q in enumerate(qs):
             pin.forwardKinematics(model, data, q)
             lever[k] = data.oMi[joint].rotation @ self.com_local
+        return self.weight_at(lever)
+
+    def weight_at(self, arm: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """The weight's wrench ``(n, 6)`` with the COM at ``arm`` ``(n, 3)`` [m] from the origin.
+
+        Also its twist derivative ``(n, 6, 6)``.
+        """
         f = self.weight
-        w = np.empty((len(qs), 6))
+        w = np.empty((len(arm), 6))
         w[:, :3] = f
-        w[:, 3:] = np.cross(lever, f)
+        w[:, 3:] = np.cross(arm, f)
         # d((c - o) x f)/d theta = [f]x [c - o]x = (c - o) f^T - (f . (c - o)) I
-        d = np.zeros((len(qs), 6, 6))
-        d[:, 3:, 3:] = lever[:, :, None] * f[None, None, :]
-        d[:, 3:, 3:] -= (lever @ f)[:, None, None] * np.eye(3)
+        d = np.zeros((len(arm), 6, 6))
+        d[:, 3:, 3:] = arm[:, :, None] * f[None, None, :]
+        d[:, 3:, 3:] -= (arm @ f)[:, None, None] * np.eye(3)
         return w, d
 
     def chords(self, qs: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -465,24 +472,16 @@ class _Problem:
         straight statics at ``qs``). The chord tensions ``(n, m)`` [N]
         returned are NaN for the other models.
         """
-        reasons = dict(why)
+        task = _Task(L0, ok, w_ext, dict(why), tol, max_iterations)
         if self.chord:
-            return self._chord(L0, ok, reasons, qs, w_ext, tol, max_iterations, p0)
+            return self._chord(task, qs, p0)
         none = np.full(L0.shape, np.nan)
         if self.model is None:
-            return self._straight(L0, ok, reasons, qs, w_ext, tol, max_iterations), none
-        return self._held(L0, ok, reasons, qs, w_ext, tol, max_iterations), none
+            return self._straight(task, qs), none
+        return self._held(task, qs), none
 
-    def _straight(
-        self,
-        L0: FloatArray,
-        ok: BoolArray,
-        reasons: dict[int, str],
-        qs: FloatArray,
-        w_ext: FloatArray,
-        tol: float,
-        max_iterations: int,
-    ) -> ForwardResult:
+    def _straight(self, task: _Task, qs: FloatArray) -> ForwardResult:
+        L0, ok, w_ext, reasons, tol, max_iterations = task
         robot = self.robot
         n, m, nv = len(L0), robot.num_cables, robot.nv
         q, e, _, W, iterations = self.straight_pose(L0, qs, tol, max_iterations)
@@ -606,17 +605,8 @@ class _Problem:
                 out[joint.idx_v : joint.idx_v + joint.nv] = 1.0 / arm
         return out
 
-    def _held(
-        self,
-        L0: FloatArray,
-        ok: BoolArray,
-        reasons: dict[int, str],
-        qs: FloatArray,
-        w_ext: FloatArray,
-        tol: float,
-        max_iterations: int,
-        first_order: bool = True,
-    ) -> ForwardResult:
+    def _held(self, task: _Task, qs: FloatArray, first_order: bool = True) -> ForwardResult:
+        L0, ok, w_ext, reasons = task.L0, task.ok, task.w_ext, task.reasons
         robot, model = self.robot, self.model
         assert model is not None
         n, m, nv = len(L0), robot.num_cables, robot.nv
@@ -628,69 +618,33 @@ class _Problem:
         idx = np.flatnonzero(ok)
         if idx.size:
             ev.put(idx, self.evaluate(q[idx], L0[idx], w_ext[idx]))
-        iterations = np.zeros(n, dtype=int)
-        converged = np.zeros(n, dtype=bool)
-        mu = np.zeros(n)  # Levenberg-Marquardt damping (0: Newton)
-        active = ok.copy()
-        bad = active & ~ev.valid
-        for k in np.flatnonzero(bad):
-            reasons[int(k)] = "at the start pose: " + self.invalid_reason(q[k], L0[k])
-        active &= ~bad
-        for _ in range(max_iterations + 1):
-            done = active & (ev.residual <= tol)
-            converged |= done
-            active &= ~done & (iterations < max_iterations)
-            idx = np.flatnonzero(active)
-            if idx.size == 0:
-                break
-            A, b = (ev.Dw[idx], -ev.Rw[idx]) if self.twist else (ev.K[idx], -ev.R[idx])
-            step = _solve(A, b)
-            damped = mu[idx] > 0
-            if damped.any():  # Levenberg-Marquardt where Newton stalled
-                Ad = A[damped]
-                N = Ad.transpose(0, 2, 1) @ Ad
-                ridge = mu[idx][damped] * np.einsum("nii->n", N) / N.shape[1]
-                N = N + ridge[:, None, None] * np.eye(N.shape[1])
-                step[damped] = _solve(N, np.einsum("nji,nj->ni", Ad, b[damped]))
-            if self.twist:  # the step is a twist: dq = J^-1 dtwist (exact to first order)
-                step = _solve(ev.J[idx], step)
-            alpha = np.ones(idx.size)
-            pending = np.arange(idx.size)
-            for _h in range(MAX_HALVINGS + 1):
-                sub = idx[pending]
-                trial = self.integrate(q[sub], alpha[pending, None] * step[pending])
-                tr = self.evaluate(trial, L0[sub], w_ext[sub], ev.force[sub])
-                accept = tr.valid & (tr.norm < ev.norm[sub] * (1.0 - 1e-4 * alpha[pending]))
-                acc = sub[accept]
-                q[acc] = trial[accept]
-                ev.put(acc, tr.take(accept))
-                pending = pending[~accept]
-                if pending.size == 0:
-                    break
-                alpha[pending] *= 0.5
-            iterations[idx] += 1
-            moved = np.setdiff1d(idx, idx[pending])
-            mu[moved] = np.where(mu[moved] > 1e-6, mu[moved] * 0.01, 0.0)
-            stalled = idx[pending]
-            if stalled.size:
-                at_rounding = ev.residual[stalled] <= STALL_TOL
-                converged[stalled[at_rounding]] = True
-                active[stalled[at_rounding]] = False
-                rest = stalled[~at_rounding]
-                mu[rest] = np.maximum(mu[rest] * 100.0, 1e-6)
-                give_up = rest[mu[rest] > 1e6]
-                for k in give_up:
-                    reasons[int(k)] = (
-                        f"neither Newton nor Levenberg-Marquardt steps lower the residual "
-                        f"({ev.residual[k]:.3g}): " + self.stall_reason(ev, int(k))
-                    )
-                active[give_up] = False
-        for k in np.flatnonzero(ok & ~converged):
-            reasons.setdefault(
-                int(k),
-                f"no equilibrium found after {iterations[k]} Newton iterations (residual "
-                f"{ev.residual[k]:.3g}): " + self.stall_reason(ev, int(k)),
-            )
+
+        def system(idx: NDArray[np.int_]) -> tuple[FloatArray, FloatArray]:
+            if self.twist:  # Newton in the twist: d wrench / d twist, exact everywhere
+                return ev.Dw[idx], -ev.Rw[idx]
+            return ev.K[idx], -ev.R[idx]
+
+        def line(idx: NDArray[np.int_], x: FloatArray) -> _Line[_Evaluation]:
+            # a twist step is dq = J^-1 dtwist (exact to first order)
+            step = _solve(ev.J[idx], x) if self.twist else x
+
+            def trial(rows: NDArray[np.int_], alpha: FloatArray) -> _Trial[_Evaluation]:
+                sub = idx[rows]
+                q_t = self.integrate(q[sub], alpha[:, None] * step[rows])
+                tr = self.evaluate(q_t, L0[sub], w_ext[sub], ev.force[sub])
+                return _Trial((q_t,), tr, tr.norm)
+
+            return _Line(ev.norm[idx], trial)
+
+        iterations, converged = _damped_newton(
+            ev,
+            (q,),
+            task,
+            system=system,
+            line=line,
+            why_invalid=lambda k: "at the start pose: " + self.invalid_reason(q[k], L0[k]),
+            why_stalled=lambda k: self.stall_reason(ev, k),
+        )
         slack = converged & ev.slack.any(axis=1)
         for k in np.flatnonzero(slack):
             i = int(np.argmax(ev.slack[k]))
@@ -699,7 +653,7 @@ class _Problem:
                 f"{ev.lengths[k, i]:.9g} m, unstretched length {L0[k, i]:.9g} m)"
             )
         converged &= ~slack
-        return self.held_result(ev, ev.K, q, L0, ok, converged, reasons, iterations)
+        return self.held_result(ev, ev.K, q, task, converged, iterations)
 
     def evaluate(
         self,
@@ -768,11 +722,15 @@ class _Problem:
         if ev.slack[k].any():
             i = int(np.argmax(ev.slack[k]))
             return f"cable {names[i]!r} is slack (no tension) at the last iterate"
-        t = ev.tensions[k]
+        return self.largest_tension(ev.tensions[k])
+
+    def largest_tension(self, t: FloatArray) -> str:
+        """Name the cable of the largest tension ``t`` ``(m,)`` [N] at the last iterate."""
         if np.isfinite(t).any():
             i = int(np.nanargmax(t))
             return (
-                f"cable {names[i]!r} carries the largest tension, {t[i]:.6g} N, at the last iterate"
+                f"cable {self.robot.cable_names[i]!r} carries the largest tension, {t[i]:.6g} N, "
+                "at the last iterate"
             )
         return "the cable states are undefined at the last iterate"
 
@@ -809,26 +767,11 @@ class _Problem:
         if self.com_weights is None:
             geo = self.robot.platform_geometry(qs, jacobian=False)
             return self.gravity(qs, geo.origin)
-        arm = np.einsum("m,nmk->nk", self.com_weights, lever)  # R c = sum_i c_i R offset_i
-        f = self.weight
-        w = np.empty((len(arm), 6))
-        w[:, :3] = f
-        w[:, 3:] = np.cross(arm, f)
-        d = np.zeros((len(arm), 6, 6))
-        d[:, 3:, 3:] = arm[:, :, None] * f[None, None, :]
-        d[:, 3:, 3:] -= (arm @ f)[:, None, None] * np.eye(3)
-        return w, d
+        # R c = sum_i c_i R offset_i
+        return self.weight_at(np.einsum("m,nmk->nk", self.com_weights, lever))
 
     def _chord(
-        self,
-        L0: FloatArray,
-        ok: BoolArray,
-        reasons: dict[int, str],
-        qs: FloatArray,
-        w_ext: FloatArray,
-        tol: float,
-        max_iterations: int,
-        p0: FloatArray | None = None,
+        self, task: _Task, qs: FloatArray, p0: FloatArray | None = None
     ) -> tuple[ForwardResult, FloatArray]:
         """Damped Newton on the pose and the chord tensions of catenaries together.
 
@@ -848,6 +791,7 @@ class _Problem:
         Returns the result and the chord tensions ``(n, m)`` [N] (NaN where
         not converged).
         """
+        L0, ok, w_ext = task.L0, task.ok, task.w_ext
         robot = self.robot
         n, m, nv = len(L0), robot.num_cables, robot.nv
         q = qs.copy()
@@ -862,87 +806,48 @@ class _Problem:
         ev = _Chord.empty(n, m, nv)
         if idx.size:
             ev.put(idx, self.chord_evaluate(q[idx], p[idx], L0[idx], w_ext[idx]))
-        iterations = np.zeros(n, dtype=int)
-        converged = np.zeros(n, dtype=bool)
-        mu = np.zeros(n)  # Levenberg-Marquardt damping of the reduced system (0: Newton)
-        active = ok.copy()
-        bad = active & ~ev.valid
-        for k in np.flatnonzero(bad):
-            reasons[int(k)] = "at the start: " + self.chord_reason(ev, int(k), L0[k])
-        active &= ~bad
-        for _ in range(max_iterations + 1):
-            done = active & (ev.residual <= tol)
-            converged |= done
-            active &= ~done & (iterations < max_iterations)
-            idx = np.flatnonzero(active)
-            if idx.size == 0:
-                break
-            e = ev.take(idx)
-            hold = e.gap / e.D  # dp that holds the lengths at the current pose
-            rhs = np.einsum("nkm,nm->nk", e.B, hold) - e.Rw
-            twist = _solve(e.S, rhs)
-            damped = mu[idx] > 0
-            if damped.any():  # Levenberg-Marquardt where Newton stalled
-                Sd = e.S[damped]
-                N = Sd.transpose(0, 2, 1) @ Sd
-                ridge = mu[idx][damped] * np.einsum("nii->n", N) / 6.0
-                N = N + ridge[:, None, None] * np.eye(6)
-                twist[damped] = _solve(N, np.einsum("nji,nj->ni", Sd, rhs[damped]))
-            dp = -hold - np.einsum("nmk,nk->nm", e.C, twist) / e.D
-            dq = _solve(e.J, twist)
+
+        def system(idx: NDArray[np.int_]) -> tuple[FloatArray, FloatArray]:
+            # the twist of the reduced system: dp holds the lengths, gap + C twist + D dp = 0
+            hold = ev.gap[idx] / ev.D[idx]  # dp that holds the lengths at the current pose
+            return ev.S[idx], np.einsum("nkm,nm->nk", ev.B[idx], hold) - ev.Rw[idx]
+
+        def line(idx: NDArray[np.int_], twist: FloatArray) -> _Line[_Chord]:
+            D, gap, Rw = ev.D[idx], ev.gap[idx], ev.Rw[idx]
+            dp = -(gap / D) - np.einsum("nmk,nk->nm", ev.C[idx], twist) / D
+            dq = _solve(ev.J[idx], twist)
             pk = p[idx]
             y = 1.0 / (pk * pk)
             dy = -2.0 * dp / (pk * pk * pk)
             # the merit: the wrench residual and the force the length gaps stand for
             # (|dF/dp| / |dU/dp| per cable), scaled at the current iterate
-            weight = 1.0 / np.abs(e.D)
-            merit = _norm(np.concatenate([e.Rw, weight * e.gap], axis=1))
-            alpha = np.ones(idx.size)
-            pending = np.arange(idx.size)
-            for _h in range(MAX_HALVINGS + 1):
-                sub = idx[pending]
-                a = alpha[pending]
-                y_t = y[pending] + a[:, None] * dy[pending]
+            weight = 1.0 / np.abs(D)
+
+            def trial(rows: NDArray[np.int_], alpha: FloatArray) -> _Trial[_Chord]:
+                sub = idx[rows]
+                y_t = y[rows] + alpha[:, None] * dy[rows]
                 with np.errstate(all="ignore"):
                     p_t = np.where(y_t > 0, 1.0 / np.sqrt(y_t), np.nan)
-                q_t = self.integrate(q[sub], a[:, None] * dq[pending])
+                q_t = self.integrate(q[sub], alpha[:, None] * dq[rows])
                 tr = self.chord_evaluate(q_t, p_t, L0[sub], w_ext[sub])
-                merit_t = _norm(np.concatenate([tr.Rw, weight[pending] * tr.gap], axis=1))
-                accept = tr.valid & (merit_t < merit[pending] * (1.0 - 1e-4 * a))
-                acc = sub[accept]
-                q[acc], p[acc] = q_t[accept], p_t[accept]
-                ev.put(acc, tr.take(accept))
-                pending = pending[~accept]
-                if pending.size == 0:
-                    break
-                alpha[pending] *= 0.5
-            iterations[idx] += 1
-            moved = np.setdiff1d(idx, idx[pending])
-            mu[moved] = np.where(mu[moved] > 1e-6, mu[moved] * 0.01, 0.0)
-            stalled = idx[pending]
-            if stalled.size:
-                at_rounding = ev.residual[stalled] <= STALL_TOL
-                converged[stalled[at_rounding]] = True
-                active[stalled[at_rounding]] = False
-                rest = stalled[~at_rounding]
-                mu[rest] = np.maximum(mu[rest] * 100.0, 1e-6)
-                give_up = rest[mu[rest] > 1e6]
-                for k in give_up:
-                    reasons[int(k)] = (
-                        f"neither Newton nor Levenberg-Marquardt steps lower the residual "
-                        f"({ev.residual[k]:.3g}): " + self.chord_reason(ev, int(k), L0[k])
-                    )
-                active[give_up] = False
-        for k in np.flatnonzero(ok & ~converged):
-            reasons.setdefault(
-                int(k),
-                f"no equilibrium found after {iterations[k]} Newton iterations (residual "
-                f"{ev.residual[k]:.3g}): " + self.chord_reason(ev, int(k), L0[k]),
-            )
+                merit = _norm(np.concatenate([tr.Rw, weight[rows] * tr.gap], axis=1))
+                return _Trial((q_t, p_t), tr, merit)
+
+            return _Line(_norm(np.concatenate([Rw, weight * gap], axis=1)), trial)
+
+        iterations, converged = _damped_newton(
+            ev,
+            (q, p),
+            task,
+            system=system,
+            line=line,
+            why_invalid=lambda k: "at the start: " + self.chord_reason(ev, k, L0[k]),
+            why_stalled=lambda k: self.chord_reason(ev, k, L0[k]),
+        )
         K = ev.J.transpose(0, 2, 1) @ ev.S @ ev.J  # dR/dq with the lengths held
         nan = ~converged
         return (
-            self.held_result(ev, K, q, L0, ok, converged, reasons, iterations),
+            self.held_result(ev, K, q, task, converged, iterations),
             np.where(nan[:, None], np.nan, p),
         )
 
@@ -951,14 +856,13 @@ class _Problem:
         ev: _Chord | _Evaluation,
         K: FloatArray,
         q: FloatArray,
-        L0: FloatArray,
-        ok: BoolArray,
+        task: _Task,
         converged: BoolArray,
-        reasons: dict[int, str],
         iterations: NDArray[np.int_],
     ) -> ForwardResult:
         """The result of a held-cable solve: stability from ``K = dR/dq`` ``(n, nv, nv)``."""
         assert self.model is not None
+        ok, reasons = task.ok, task.reasons
         n, nv = K.shape[0], K.shape[1]
         Ks = 0.5 * (K + K.transpose(0, 2, 1))
         stiff = -Ks  # K = -dR/dq
@@ -1137,13 +1041,7 @@ class _Problem:
                 f"cable {names[i]!r} has no defined catenary at the last iterate (unstretched "
                 f"length {L0[i]:.9g} m, chord {chords[i]:.9g} m)"
             )
-        t = ev.tensions[k]
-        if np.isfinite(t).any():
-            i = int(np.nanargmax(t))
-            return (
-                f"cable {names[i]!r} carries the largest tension, {t[i]:.6g} N, at the last iterate"
-            )
-        return "the cable states are undefined at the last iterate"
+        return self.largest_tension(ev.tensions[k])
 
     # -- trajectories and multi-start ------------------------------------------
 
@@ -1288,9 +1186,8 @@ class _Problem:
                 L0[row], ok[row], {}, start, w_ext[row], tol, max_iterations, params[k - 1 : k]
             )
             if self.model is not None and not self.chord and not one.converged[0]:
-                one = self._held(
-                    L0[row], ok[row], {}, start, w_ext[row], tol, max_iterations, False
-                )
+                again = _Task(L0[row], ok[row], w_ext[row], {}, tol, max_iterations)
+                one = self._held(again, start, first_order=False)
             if one.converged[0]:
                 for f, v in fields.items():
                     v[k] = getattr(one, f)[0]
@@ -1320,7 +1217,9 @@ class _Problem:
         out, _ = self.solve(L0s, oks, why_s, starts, ws, tol, max_iterations)
         if self.model is not None and not self.chord:
             # the random starts as given too, not only through their first-order start
-            raw = self._held(L0s, oks, dict(why_s), starts, ws, tol, max_iterations, False)
+            raw = self._held(
+                _Task(L0s, oks, ws, dict(why_s), tol, max_iterations), starts, first_order=False
+            )
             out = _concat(out, raw)
         found = np.flatnonzero(out.converged)
         if found.size == 0:
@@ -1365,6 +1264,17 @@ class _Problem:
                 continue
             out.append(q)
         return np.array(out)
+
+
+class _Task(NamedTuple):
+    """The samples of one solve and its limits: what every solver of :class:`_Problem` takes."""
+
+    L0: FloatArray  # (n, m) unstretched lengths [m] (placeholders where not ok)
+    ok: BoolArray  # (n,) the samples to solve
+    w_ext: FloatArray  # (n, 6) extra wrench [N, N m]
+    reasons: dict[int, str]  # why a sample did not converge (the solver adds to it)
+    tol: float  # relative tolerance of the residual [-]
+    max_iterations: int
 
 
 class _Chord(NamedTuple):
@@ -1457,6 +1367,129 @@ class _Evaluation(NamedTuple):
 
     def take(self, mask: BoolArray) -> _Evaluation:
         return _Evaluation._make(x[mask] for x in self)
+
+
+_E = TypeVar("_E", _Evaluation, _Chord)
+
+
+@dataclass(frozen=True)
+class _Trial(Generic[_E]):
+    """Trial iterates of a line search, one row per sample still searching."""
+
+    point: tuple[FloatArray, ...]  # the unknowns, in the order of the solve's point
+    evaluation: _E
+    merit: FloatArray  # (k,) the merit to decrease
+
+
+@dataclass(frozen=True)
+class _Line(Generic[_E]):
+    """A Newton or Levenberg-Marquardt step of some samples, to be backtracked."""
+
+    merit: FloatArray  # (k,) the merit at the current iterates
+    #: the trial iterates of ``rows`` (positions among the samples stepped) a
+    #: fraction ``alpha`` ``(len(rows),)`` of the way along the step
+    trial: Callable[[NDArray[np.int_], FloatArray], _Trial[_E]]
+
+
+class _Newton(NamedTuple):
+    """What :func:`_damped_newton` did per sample."""
+
+    iterations: NDArray[np.int_]
+    converged: BoolArray
+
+
+def _damped_newton(
+    ev: _E,
+    point: tuple[FloatArray, ...],
+    task: _Task,
+    *,
+    system: Callable[[NDArray[np.int_]], tuple[FloatArray, FloatArray]],
+    line: Callable[[NDArray[np.int_], FloatArray], _Line[_E]],
+    why_invalid: Callable[[int], str],
+    why_stalled: Callable[[int], str],
+) -> _Newton:
+    """Damped Newton with backtracking, every sample on its own, from ``point`` evaluated in ``ev``.
+
+    Each iteration solves the square system ``A x = b`` that ``system(rows)``
+    gives at the current iterates (Levenberg-Marquardt ``(A^T A + mu
+    tr(A^T A) / dim I) x = A^T b`` where Newton stalled before), and halves
+    the step ``line(rows, x)`` (at most :data:`MAX_HALVINGS` times) until
+    its merit falls by the Armijo factor ``1 - 1e-4 alpha`` and the trial is
+    valid. The damping mu falls 100-fold on a move (to 0 below 1e-6) and
+    grows 100-fold on a stall; a sample stops when ``ev.residual <= tol``,
+    when it stalls with the residual at rounding (:data:`STALL_TOL`, which
+    counts as converged), when mu exceeds 1e6, or after ``max_iterations``.
+
+    ``point`` (the unknowns, arrays of n rows) and ``ev`` are updated in
+    place; ``reasons`` gets why each usable sample (``ok``) did not
+    converge, ``why_invalid(k)`` where its start is not valid and
+    ``why_stalled(k)`` naming the cable at its last iterate.
+    """
+    ok, reasons, tol, max_iterations = task.ok, task.reasons, task.tol, task.max_iterations
+    n = len(ok)
+    iterations = np.zeros(n, dtype=int)
+    converged = np.zeros(n, dtype=bool)
+    mu = np.zeros(n)  # Levenberg-Marquardt damping (0: Newton)
+    active = ok.copy()
+    bad = active & ~ev.valid
+    for k in np.flatnonzero(bad):
+        reasons[int(k)] = why_invalid(int(k))
+    active &= ~bad
+    for _ in range(max_iterations + 1):
+        done = active & (ev.residual <= tol)
+        converged |= done
+        active &= ~done & (iterations < max_iterations)
+        idx = np.flatnonzero(active)
+        if idx.size == 0:
+            break
+        A, b = system(idx)
+        step = _solve(A, b)
+        damped = mu[idx] > 0
+        if damped.any():  # Levenberg-Marquardt where Newton stalled
+            Ad = A[damped]
+            N = Ad.transpose(0, 2, 1) @ Ad
+            ridge = mu[idx][damped] * np.einsum("nii->n", N) / N.shape[1]
+            N = N + ridge[:, None, None] * np.eye(N.shape[1])
+            step[damped] = _solve(N, np.einsum("nji,nj->ni", Ad, b[damped]))
+        search = line(idx, step)
+        alpha = np.ones(idx.size)
+        pending = np.arange(idx.size)
+        for _h in range(MAX_HALVINGS + 1):
+            a = alpha[pending]
+            tr = search.trial(pending, a)
+            accept = tr.evaluation.valid & (tr.merit < search.merit[pending] * (1.0 - 1e-4 * a))
+            acc = idx[pending[accept]]
+            for x, x_t in zip(point, tr.point):
+                x[acc] = x_t[accept]
+            ev.put(acc, tr.evaluation.take(accept))
+            pending = pending[~accept]
+            if pending.size == 0:
+                break
+            alpha[pending] *= 0.5
+        iterations[idx] += 1
+        moved = np.setdiff1d(idx, idx[pending])
+        mu[moved] = np.where(mu[moved] > 1e-6, mu[moved] * 0.01, 0.0)
+        stalled = idx[pending]
+        if stalled.size:
+            at_rounding = ev.residual[stalled] <= STALL_TOL
+            converged[stalled[at_rounding]] = True
+            active[stalled[at_rounding]] = False
+            rest = stalled[~at_rounding]
+            mu[rest] = np.maximum(mu[rest] * 100.0, 1e-6)
+            give_up = rest[mu[rest] > 1e6]
+            for k in give_up:
+                reasons[int(k)] = (
+                    f"neither Newton nor Levenberg-Marquardt steps lower the residual "
+                    f"({ev.residual[k]:.3g}): " + why_stalled(int(k))
+                )
+            active[give_up] = False
+    for k in np.flatnonzero(ok & ~converged):
+        reasons.setdefault(
+            int(k),
+            f"no equilibrium found after {iterations[k]} Newton iterations (residual "
+            f"{ev.residual[k]:.3g}): " + why_stalled(int(k)),
+        )
+    return _Newton(iterations, converged)
 
 
 def _take(out: ForwardResult, idx: NDArray[np.int_]) -> ForwardResult:

@@ -24,6 +24,7 @@ from cablekit.kinematics.cables import (
 )
 from cablekit.kinematics.forward import ForwardResult, forward_kinematics
 from cablekit.kinematics.ik import (
+    ArmIK,
     IKResult,
     Priority,
     solve_ik,
@@ -66,6 +67,7 @@ __all__ = [
     "forward_kinematics",
     "IKResult",
     "Priority",
+    "ArmIK",
     "solve_ik",
     "solve_ik_gradient_projection",
 ]

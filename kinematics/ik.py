@@ -50,6 +50,7 @@ from cablekit.errors import ConfigurationError, IKError
 from cablekit.robots import CableRobot
 
 __all__ = [
+    "ArmIK",
     "IKResult",
     "Priority",
     "check_joint_limits",
@@ -143,18 +144,15 @@ def check_joint_limits(robot: CableRobot, q: ArrayLike, what: str = "q") -> Floa
     return qs
 
 
-_REST: dict[tuple[int, str], tuple[CableRobot, FloatArray]] = {}
-
-
 def _rest_rotation(robot: CableRobot, frame: str) -> FloatArray:
-    """Rotation of ``frame`` at the rest configuration, exp3(log3(R)) (cached per robot)."""
-    entry = _REST.get((id(robot), frame))
-    if entry is None or entry[0] is not robot:
+    """Rotation of ``frame`` at the rest configuration, exp3(log3(R)) (kept with the robot)."""
+
+    def build() -> FloatArray:
         rest = robot.frame_placement(robot.neutral(), frame)
         assert isinstance(rest, pin.SE3)
-        entry = (robot, pin.exp3(pin.log3(rest.rotation)))
-        _REST[(id(robot), frame)] = entry
-    return entry[1]
+        return np.asarray(pin.exp3(pin.log3(rest.rotation)))
+
+    return robot.derived(("ik_rest_rotation", frame), build)
 
 
 def _non_finite(rows: FloatArray) -> NoReturn:
@@ -290,18 +288,6 @@ class _PlacoIK:
         self.wrapper.update_kinematics()
 
 
-_PLACO: dict[tuple[int, str, str], tuple[CableRobot, _PlacoIK]] = {}
-
-
-def _placo(robot: CableRobot, frame: str, elbow_frame: str) -> _PlacoIK:
-    key = (id(robot), frame, elbow_frame)
-    entry = _PLACO.get(key)
-    if entry is None or entry[0] is not robot:
-        entry = (robot, _PlacoIK(robot, frame, elbow_frame))
-        _PLACO[key] = entry
-    return entry[1]
-
-
 def _start(robot: CableRobot, q0: ArrayLike | None) -> FloatArray:
     q = robot.neutral() if q0 is None else q0
     return check_joint_limits(robot, q, "q0")[0].copy()
@@ -309,6 +295,209 @@ def _start(robot: CableRobot, q0: ArrayLike | None) -> FloatArray:
 
 def _ik_error(name: str, value: object, valid: str) -> IKError:
     return IKError(f"{name} = {value!r} is not valid; valid: {valid}")
+
+
+class ArmIK:
+    """Inverse kinematics of one arm on placo: the solver and its tasks, owned by the caller.
+
+    Built once per (robot, tool frame, elbow frame) and reused: the placo
+    robot wrapper, its kinematics solver (floating base masked, joint limits
+    on) and its tool, elbow, posture and regularization tasks. Each
+    :meth:`solve` configures the tasks for its target and runs the two
+    phases described in this module's documentation.
+
+    Args:
+        robot: The arm (a :class:`CableRobot` with a URDF file).
+        frame: The tool frame.
+        elbow_frame: The frame pulled toward ``elbow`` in :meth:`solve`.
+
+    Raises:
+        IKError: The robot has no URDF file (placo reads it).
+        FrameNotFoundError: An unknown frame.
+    """
+
+    def __init__(self, robot: CableRobot, frame: str = "tool", elbow_frame: str = "elbow") -> None:
+        robot.frame_id(frame, "ArmIK frame")
+        robot.frame_id(elbow_frame, "ArmIK elbow_frame")
+        self.robot, self.frame, self.elbow_frame = robot, frame, elbow_frame
+        self._placo = _PlacoIK(robot, frame, elbow_frame)
+
+    def solve(
+        self,
+        target: pin.SE3 | ArrayLike,
+        *,
+        elbow: ArrayLike | None = None,
+        posture: ArrayLike | None = None,
+        q0: ArrayLike | None = None,
+        priority: Priority = Priority.HARD,
+        elbow_weight: float = 1.0,  # [cost] / [m^2]
+        posture_weight: float = 1e-3,  # [cost] / [rad^2]
+        damping: float = 1e-3,  # [cost] / [rad^2]
+        position_tolerance: float = 1e-9,  # [m]
+        orientation_tolerance: float = 1e-9,  # [rad]
+        step_tolerance: float = 1e-10,  # [rad]
+        switch_tolerance: float = 1e-3,  # [m] and [rad]
+        max_iterations: int = 500,
+    ) -> IKResult:
+        """Solve the IK: the tool pose first, the elbow and the posture in its null space.
+
+        Args:
+            target: Tool pose: a ``pinocchio.SE3``, a ``(4, 4)`` transform, or a
+                ``(3,)`` position [m] with the tool's rest orientation.
+            elbow: Point the elbow frame is pulled toward ``(3,)`` [m], or None.
+            posture: Joint posture ``(nq,)`` [rad] the joints are pulled toward, or None.
+            q0: Start configuration (default the rest configuration q = 0).
+            priority: Priority of the tool task in the refine phase.
+            elbow_weight: Weight of the elbow task.
+            posture_weight: Weight of the posture task.
+            damping: Weight of placo's regularization of the step in the refine
+                phase; it grows by ``DAMPING_GROWTH`` (up to ``MAX_DAMPING``) after
+                a step that goes back nearly as far as the one before it, a sign
+                that the damped iteration cycles (the reach phase uses
+                ``REACH_DAMPING``).
+            position_tolerance: Tool position tolerance [m].
+            orientation_tolerance: Tool orientation tolerance [rad].
+            step_tolerance: Largest joint step [rad] at which the secondary
+                objective counts as stationary.
+            switch_tolerance: Tool error [m, rad] below which the refine phase starts.
+            max_iterations: Iteration budget (both phases).
+
+        Returns:
+            An :class:`IKResult`; an unreachable target gives ``converged=False``
+            and a reason, not an exception.
+
+        Raises:
+            IKError: A target/elbow with NaN or of the wrong shape.
+            ConfigurationError: ``q0`` or ``posture`` outside the joint limits.
+        """
+        start = time.perf_counter()
+        robot, frame, elbow_frame = self.robot, self.frame, self.elbow_frame
+        damping = validate.nonnegative("damping", damping, "cost/rad^2", error=_ik_error)
+        step_tolerance = validate.tolerance(
+            "step_tolerance", step_tolerance, "rad", error=_ik_error
+        )
+        max_iterations = validate.iterations("max_iterations", max_iterations, error=_ik_error)
+        goal = target_pose(robot, target, frame)
+        elbow_p = _point(elbow, "elbow")
+        post = None if posture is None else check_joint_limits(robot, posture, "posture")[0]
+        q = _start(robot, q0)
+        prio = Priority(priority)
+        ik = self._placo
+        state = ik.wrapper.state
+        ik.set_q(q)
+        ik.tool.T_world_frame = goal.homogeneous
+        ik.tool.configure(frame, "soft", 1.0, 1.0)
+        ik.elbow.target_world = np.zeros(3) if elbow_p is None else elbow_p
+        reach_weight = 0.0 if elbow_p is None else REACH_ELBOW_FACTOR * float(elbow_weight)
+        ik.elbow.configure(elbow_frame, "soft", reach_weight)
+        if post is not None:
+            ik.posture.set_joints({n: float(v) for n, v in zip(ik.names, post)})
+        ik.posture.configure("posture", "soft", 0.0)
+        ik.regularization.configure("regularization", "soft", REACH_DAMPING)
+        secondary = elbow_p is not None or post is not None
+        lam, lam_set = float(damping), REACH_DAMPING
+        lo, hi = robot.model.lowerPositionLimit, robot.model.upperPositionLimit
+        joints, offsets = ik.v_index, ik.offsets
+        hard = prio.value if prio is not Priority.SOFT else "soft"
+        small = robot.nv * step_tolerance**2  # |d|^2 above this: max |d_i| > step_tolerance
+        refine = False
+        stalls = 0
+        reason = f"no convergence in {max_iterations} iterations"
+        converged = False
+        mode = "soft"
+        reach_error = math.inf
+        last: FloatArray | None = None  # the previous refine step, for the extrapolation
+        q_k = np.array(state.q)
+        it = 0
+        for it in range(1, max_iterations + 1):
+            q_k = np.array(state.q)  # the configuration placo linearises at
+            if refine and lam != lam_set:
+                ik.regularization.configure("regularization", "soft", lam)
+                lam_set = lam
+            want = hard if refine else "soft"
+            if want != mode:
+                ik.tool.configure(frame, want, 1.0, 1.0)
+                mode = want
+            plain = True  # a step of the refine iteration (not a recovery step)
+            try:
+                dq = ik.solver.solve(True)
+            except RuntimeError:
+                # placo could not solve the hard task: a singular tool Jacobian ("QR
+                # decomposition failed") or a conflict with the joint limits
+                # ("infeasible QP"); the configuration is unchanged. Take a tool-only
+                # soft step instead (this happens in the refine phase only).
+                ik.tool.configure(frame, "soft", 1.0, 1.0)
+                mode = "soft"
+                ik.elbow.configure(elbow_frame, "soft", 0.0)
+                ik.posture.configure("posture", "soft", 0.0)
+                ik.regularization.configure("regularization", "soft", REACH_DAMPING)
+                lam_set = REACH_DAMPING
+                dq = ik.solver.solve(True)
+                if elbow_p is not None:
+                    ik.elbow.configure(elbow_frame, "soft", float(elbow_weight))
+                if post is not None:
+                    ik.posture.configure("posture", "soft", float(posture_weight))
+                plain = False
+            # The tasks' errors are those at q_k, where placo linearised them.
+            pe = ik.tool_position.error_norm()
+            oe = ik.tool_orientation.error_norm()
+            d = dq[joints]
+            dd = float(d @ d)
+            moving = dd > small or float(np.abs(d).max()) > step_tolerance
+            if not moving:
+                if pe <= position_tolerance and oe <= orientation_tolerance:
+                    if refine or not secondary:
+                        converged, reason = True, ""
+                        break
+                stalls += 1
+                if not refine and reach_weight > 0.0:
+                    # The soft elbow pull balances the soft tool task: drop it.
+                    reach_weight = 0.0
+                    ik.elbow.configure(elbow_frame, "soft", 0.0)
+                    stalls = 0
+                elif stalls >= 3:
+                    reason = (
+                        f"stalled {pe:.3g} m / {oe:.3g} rad from the target: out of reach or "
+                        "blocked by the joint limits"
+                    )
+                    break
+            else:
+                stalls = 0
+            if not refine:
+                if pe < switch_tolerance and oe < switch_tolerance:
+                    refine = True
+                    stalls = 0
+                    if elbow_p is not None:
+                        ik.elbow.configure(elbow_frame, "soft", float(elbow_weight))
+                    if post is not None:
+                        ik.posture.configure("posture", "soft", float(posture_weight))
+                elif reach_weight > 0.0 and max(pe, oe) > REACH_STALL_RATIO * reach_error:
+                    # The tool barely approaches: the elbow pull holds it back.
+                    reach_weight = 0.0
+                    ik.elbow.configure(elbow_frame, "soft", 0.0)
+                reach_error = max(pe, oe)
+            elif moving and plain:
+                if last is not None:
+                    ll = float(last @ last)
+                    r = float(d @ last) / ll
+                    if r < 0.0 and (dd > ll or r < -CYCLE_RATIO):
+                        # A step back nearly as long as the last one, or longer: the damped
+                        # iteration cycles.
+                        lam = min(lam * DAMPING_GROWTH, MAX_DAMPING)
+                    elif dd <= ll and r * r * ll >= EXTRAPOLATION_COSINE**2 * dd and r < 1.0:
+                        # Linear convergence d_{k+1} = r d_k along one direction: jump to
+                        # its limit q_k + d / (1 - r) (|r| <= 1 here, as |d| <= |last|).
+                        stretch = min(1.0 / (1.0 - r), MAX_EXTRAPOLATION) - 1.0
+                        moved = np.array(state.q)
+                        moved[offsets] = np.clip(moved[offsets] + stretch * d, lo, hi)
+                        state.q = moved
+                        plain = False  # the next step starts a new pair
+                last = d if plain else None
+            else:
+                last = None
+            ik.wrapper.update_kinematics()
+        q = np.clip(q_k[offsets], lo, hi)
+        return _result(robot, q, goal, frame, elbow_p, elbow_frame, it, converged, reason, start)
 
 
 def solve_ik(
@@ -330,165 +519,21 @@ def solve_ik(
     frame: str = "tool",
     elbow_frame: str = "elbow",
 ) -> IKResult:
-    """Solve the arm's IK with placo: tool pose first, elbow/posture in its null space.
+    """:meth:`ArmIK.solve` with the robot's own :class:`ArmIK` for these frames.
 
-    Args:
-        robot: The arm (a :class:`CableRobot` with a URDF file).
-        target: Tool pose: a ``pinocchio.SE3``, a ``(4, 4)`` transform, or a
-            ``(3,)`` position [m] with the tool's rest orientation.
-        elbow: Point the elbow frame is pulled toward ``(3,)`` [m], or None.
-        posture: Joint posture ``(nq,)`` [rad] the joints are pulled toward, or None.
-        q0: Start configuration (default the rest configuration q = 0).
-        priority: Priority of the tool task in the refine phase.
-        elbow_weight: Weight of the elbow task.
-        posture_weight: Weight of the posture task.
-        damping: Weight of placo's regularization of the step in the refine
-            phase; it grows by ``DAMPING_GROWTH`` (up to ``MAX_DAMPING``) after
-            a step that goes back nearly as far as the one before it, a sign
-            that the damped iteration cycles (the reach phase uses
-            ``REACH_DAMPING``).
-        position_tolerance: Tool position tolerance [m].
-        orientation_tolerance: Tool orientation tolerance [rad].
-        step_tolerance: Largest joint step [rad] at which the secondary
-            objective counts as stationary.
-        switch_tolerance: Tool error [m, rad] below which the refine phase starts.
-        max_iterations: Iteration budget (both phases).
-        frame: The tool frame.
-        elbow_frame: The frame pulled toward ``elbow``.
-
-    Returns:
-        An :class:`IKResult`; an unreachable target gives ``converged=False``
-        and a reason, not an exception.
-
-    Raises:
-        IKError: A target/elbow with NaN or of the wrong shape.
-        ConfigurationError: ``q0`` or ``posture`` outside the joint limits.
+    The solver is kept with the robot (``robot.derived``), so repeated calls
+    do not rebuild placo's model; hold an :class:`ArmIK` to own it instead.
+    The arguments are :meth:`ArmIK.solve`'s, plus ``frame`` (the tool frame)
+    and ``elbow_frame``.
     """
-    start = time.perf_counter()
-    damping = validate.nonnegative("damping", damping, "cost/rad^2", error=_ik_error)
-    step_tolerance = validate.tolerance("step_tolerance", step_tolerance, "rad", error=_ik_error)
-    max_iterations = validate.iterations("max_iterations", max_iterations, error=_ik_error)
-    goal = target_pose(robot, target, frame)
-    elbow_p = _point(elbow, "elbow")
-    post = None if posture is None else check_joint_limits(robot, posture, "posture")[0]
-    q = _start(robot, q0)
-    prio = Priority(priority)
-    ik = _placo(robot, frame, elbow_frame)
-    state = ik.wrapper.state
-    ik.set_q(q)
-    ik.tool.T_world_frame = goal.homogeneous
-    ik.tool.configure(frame, "soft", 1.0, 1.0)
-    ik.elbow.target_world = np.zeros(3) if elbow_p is None else elbow_p
-    reach_weight = 0.0 if elbow_p is None else REACH_ELBOW_FACTOR * float(elbow_weight)
-    ik.elbow.configure(elbow_frame, "soft", reach_weight)
-    if post is not None:
-        ik.posture.set_joints({n: float(v) for n, v in zip(ik.names, post)})
-    ik.posture.configure("posture", "soft", 0.0)
-    ik.regularization.configure("regularization", "soft", REACH_DAMPING)
-    secondary = elbow_p is not None or post is not None
-    lam, lam_set = float(damping), REACH_DAMPING
-    lo, hi = robot.model.lowerPositionLimit, robot.model.upperPositionLimit
-    joints, offsets = ik.v_index, ik.offsets
-    hard = prio.value if prio is not Priority.SOFT else "soft"
-    small = robot.nv * step_tolerance**2  # |d|^2 above this: max |d_i| > step_tolerance
-    refine = False
-    stalls = 0
-    reason = f"no convergence in {max_iterations} iterations"
-    converged = False
-    mode = "soft"
-    reach_error = math.inf
-    last: FloatArray | None = None  # the previous refine step, for the extrapolation
-    q_k = np.array(state.q)
-    it = 0
-    for it in range(1, max_iterations + 1):
-        q_k = np.array(state.q)  # the configuration placo linearises at
-        if refine and lam != lam_set:
-            ik.regularization.configure("regularization", "soft", lam)
-            lam_set = lam
-        want = hard if refine else "soft"
-        if want != mode:
-            ik.tool.configure(frame, want, 1.0, 1.0)
-            mode = want
-        plain = True  # a step of the refine iteration (not a recovery step)
-        try:
-            dq = ik.solver.solve(True)
-        except RuntimeError:
-            # placo could not solve the hard task: a singular tool Jacobian ("QR
-            # decomposition failed") or a conflict with the joint limits
-            # ("infeasible QP"); the configuration is unchanged. Take a tool-only
-            # soft step instead (this happens in the refine phase only).
-            ik.tool.configure(frame, "soft", 1.0, 1.0)
-            mode = "soft"
-            ik.elbow.configure(elbow_frame, "soft", 0.0)
-            ik.posture.configure("posture", "soft", 0.0)
-            ik.regularization.configure("regularization", "soft", REACH_DAMPING)
-            lam_set = REACH_DAMPING
-            dq = ik.solver.solve(True)
-            if elbow_p is not None:
-                ik.elbow.configure(elbow_frame, "soft", float(elbow_weight))
-            if post is not None:
-                ik.posture.configure("posture", "soft", float(posture_weight))
-            plain = False
-        # The tasks' errors are those at q_k, where placo linearised them.
-        pe = ik.tool_position.error_norm()
-        oe = ik.tool_orientation.error_norm()
-        d = dq[joints]
-        dd = float(d @ d)
-        moving = dd > small or float(np.abs(d).max()) > step_tolerance
-        if not moving:
-            if pe <= position_tolerance and oe <= orientation_tolerance:
-                if refine or not secondary:
-                    converged, reason = True, ""
-                    break
-            stalls += 1
-            if not refine and reach_weight > 0.0:
-                # The soft elbow pull balances the soft tool task: drop it.
-                reach_weight = 0.0
-                ik.elbow.configure(elbow_frame, "soft", 0.0)
-                stalls = 0
-            elif stalls >= 3:
-                reason = (
-                    f"stalled {pe:.3g} m / {oe:.3g} rad from the target: out of reach or "
-                    "blocked by the joint limits"
-                )
-                break
-        else:
-            stalls = 0
-        if not refine:
-            if pe < switch_tolerance and oe < switch_tolerance:
-                refine = True
-                stalls = 0
-                if elbow_p is not None:
-                    ik.elbow.configure(elbow_frame, "soft", float(elbow_weight))
-                if post is not None:
-                    ik.posture.configure("posture", "soft", float(posture_weight))
-            elif reach_weight > 0.0 and max(pe, oe) > REACH_STALL_RATIO * reach_error:
-                # The tool barely approaches: the elbow pull holds it back.
-                reach_weight = 0.0
-                ik.elbow.configure(elbow_frame, "soft", 0.0)
-            reach_error = max(pe, oe)
-        elif moving and plain:
-            if last is not None:
-                ll = float(last @ last)
-                r = float(d @ last) / ll
-                if r < 0.0 and (dd > ll or r < -CYCLE_RATIO):
-                    # A step back nearly as long as the last one, or longer: the damped
-                    # iteration cycles.
-                    lam = min(lam * DAMPING_GROWTH, MAX_DAMPING)
-                elif dd <= ll and r * r * ll >= EXTRAPOLATION_COSINE**2 * dd and r < 1.0:
-                    # Linear convergence d_{k+1} = r d_k along one direction: jump to
-                    # its limit q_k + d / (1 - r) (|r| <= 1 here, as |d| <= |last|).
-                    stretch = min(1.0 / (1.0 - r), MAX_EXTRAPOLATION) - 1.0
-                    moved = np.array(state.q)
-                    moved[offsets] = np.clip(moved[offsets] + stretch * d, lo, hi)
-                    state.q = moved
-                    plain = False  # the next step starts a new pair
-            last = d if plain else None
-        else:
-            last = None
-        ik.wrapper.update_kinematics()
-    q = np.clip(q_k[offsets], lo, hi)
-    return _result(robot, q, goal, frame, elbow_p, elbow_frame, it, converged, reason, start)
+    ik = robot.derived(("arm_ik", frame, elbow_frame), lambda: ArmIK(robot, frame, elbow_frame))
+    return ik.solve(
+        target, elbow=elbow, posture=posture, q0=q0, priority=priority,
+        elbow_weight=elbow_weight, posture_weight=posture_weight, damping=damping,
+        position_tolerance=position_tolerance, orientation_tolerance=orientation_tolerance,
+        step_tolerance=step_tolerance, switch_tolerance=switch_tolerance,
+        max_iterations=max_iterations,
+    )  # fmt: skip
 
 
 def solve_ik_gradient_projection(

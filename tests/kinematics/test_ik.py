@@ -7,7 +7,7 @@ import pytest
 import cablekit
 from cablekit.control.stiffness_planning import PLANNING_TARGET, control_points
 from cablekit.errors import ConfigurationError, IKError
-from cablekit.kinematics import IKResult, Priority, solve_ik, solve_ik_gradient_projection
+from cablekit.kinematics import ArmIK, IKResult, Priority, solve_ik, solve_ik_gradient_projection
 from cablekit.kinematics.ik import ACTIVE_LIMIT_TOLERANCE
 
 
@@ -194,3 +194,33 @@ def test_ik_arguments_are_validated(kwargs):
     arm = cablekit.load_robot("arm8")
     with pytest.raises(IKError, match=next(iter(kwargs))):
         solve_ik(arm, [0.39, -0.05, 0.05], **kwargs)
+
+
+def test_an_armik_the_caller_holds_is_the_solver_of_solve_ik(arm, solutions):
+    """Two ArmIK objects are independent and give solve_ik's answers; no module-level cache."""
+    first, second = ArmIK(arm), ArmIK(arm)
+    c = control_points()
+    for ik, k in ((first, 0), (second, 3), (first, 7), (second, 11)):  # interleaved
+        res = ik.solve(PLANNING_TARGET, elbow=c[k])
+        np.testing.assert_allclose(res.q, solutions[k].q, atol=1e-12)
+    with pytest.raises(cablekit.FrameNotFoundError, match="tol"):
+        ArmIK(arm, frame="tol")
+
+
+def test_no_state_keyed_by_object_identity():
+    """No module keeps per-robot state in a dict keyed by id(robot) (issue: no hidden state)."""
+    import pathlib
+    import re
+
+    root = pathlib.Path(cablekit.__file__).resolve().parent
+    here = pathlib.Path(__file__).resolve().parents[2]
+    dirs = [root] + [here / d for d in ("robots", "kinematics", "control", "hardware")]
+    found = [
+        f"{path}:{n}"
+        for d in dirs
+        if d.is_dir()
+        for path in d.rglob("*.py")
+        for n, line in enumerate(path.read_text().splitlines(), 1)
+        if re.search(r"\bid\((robot|self)\)", line)
+    ]
+    assert found == []

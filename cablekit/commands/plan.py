@@ -54,10 +54,11 @@ def write_csv(path: str | Path, columns: dict[str, np.ndarray]) -> Path:
     """
     import numpy as np
 
-    text = io.StringIO()
+    from cablekit.io import format_rows
+
     data = np.column_stack([np.asarray(c, dtype=float) for c in columns.values()])
-    np.savetxt(text, data, delimiter=",", header=",".join(columns), comments="", fmt="%.17g")
-    return _write_file(path, text.getvalue().encode("ascii"))
+    text = ",".join(columns) + "\n" + format_rows(data)
+    return _write_file(path, text.encode("ascii"))
 
 
 def plot_formats() -> list[str]:
@@ -126,12 +127,10 @@ def _run_scurve(args: argparse.Namespace) -> int:
 
 
 def _plot_scurve(tr: Trajectory, path: str, method: str) -> None:
-    import matplotlib
+    from cablekit.io import new_figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(4, 1, sharex=True, figsize=(7, 8))
+    fig = new_figure(figsize=(7, 8))
+    axes = fig.subplots(4, 1, sharex=True)
     for ax, y, label in zip(axes, tr[1:5], ("p", "v", "a", "j")):
         ax.plot(tr.t, y)
         ax.set_ylabel(label)
@@ -143,13 +142,8 @@ def _plot_scurve(tr: Trajectory, path: str, method: str) -> None:
 
 
 def _save(fig: Figure, path: str) -> None:
-    import matplotlib.pyplot as plt
-
     image = io.BytesIO()
-    try:
-        fig.savefig(image, format=Path(path).suffix.lstrip(".").lower(), dpi=110)
-    finally:
-        plt.close(fig)
+    fig.savefig(image, format=Path(path).suffix.lstrip(".").lower(), dpi=110)
     _write_file(path, image.getvalue())
 
 
@@ -237,13 +231,11 @@ def _run_arm(args: argparse.Namespace) -> int:
 
 
 def _plot_arm(move: ArmMove, names: Sequence[str], path: str) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from cablekit.io import new_figure
 
     c = move.cables
-    fig, axes = plt.subplots(3, 1, sharex=True, figsize=(8, 9))
+    fig = new_figure(figsize=(8, 9))
+    axes = fig.subplots(3, 1, sharex=True)
     for i, name in enumerate(names):
         axes[0].plot(c.t, c.displacement[:, i] * 1e3, label=name)
         axes[1].plot(c.t, c.velocity[:, i] * 1e3)

@@ -27,7 +27,7 @@ def _snapshot(out: Path) -> dict[str, float]:
 
 def _run(args: argparse.Namespace) -> int:
     from cablekit.commands import describe
-    from cablekit.reproduce.files import write_text
+    from cablekit.io import write_text
     from cablekit.reproduce.report import StudyResult, write_report
 
     if not args.out.strip():

@@ -18,7 +18,6 @@ Writes into ``out``:
 
 from __future__ import annotations
 
-import csv
 from pathlib import Path
 
 import numpy as np
@@ -32,8 +31,8 @@ from cablekit.control.stiffness_planning import (
     maximize_stiffness,
     stiffness_map,
 )
+from cablekit.io import new_figure, save_figure, write_rows, write_table
 from cablekit.kinematics.cable_space import ArmMove, plan_arm_move
-from cablekit.reproduce.files import atomic_write, save_figure
 from cablekit.robots import CableRobot, load_robot
 
 DESCRIPTION = "seed 002: arm8 IK (placo), stiffness map over 24 control points, weight test"
@@ -54,13 +53,6 @@ MAX_STEPS = 30
 MOVE_DT = 5e-3
 
 
-def _write_csv(path: Path, header: list[str], rows: list[list[object]]) -> None:
-    with atomic_write(path) as fh:
-        writer = csv.writer(fh)
-        writer.writerow(header)
-        writer.writerows(rows)
-
-
 def _write_map(path: Path, smap: StiffnessMap) -> None:
     header = ["N", "cx", "cy", "cz", *[f"q{i}" for i in range(1, 9)]]
     header += ["ee_err", "elbow_dist", "k_z", "trace_Kt", *[f"t{i}" for i in range(1, 13)]]
@@ -71,7 +63,7 @@ def _write_map(path: Path, smap: StiffnessMap) -> None:
             [n, *p.tolist(), *ik.q.tolist(), ee, ik.elbow_distance, s.k_z, s.trace_Kt]
             + s.tensions.tolist()
         )
-    _write_csv(path, header, rows)
+    write_rows(path, header, rows)
 
 
 def _write_move(path: Path, move: ArmMove) -> None:
@@ -81,9 +73,7 @@ def _write_move(path: Path, move: ArmMove) -> None:
     header += [f"motor_angle{i}" for i in range(1, m + 1)]
     header += [f"motor_rpm{i}" for i in range(1, m + 1)]
     data = np.column_stack([c.t, c.displacement, c.velocity, c.motor_angle, c.motor_rpm])
-    with atomic_write(path) as fh:
-        fh.write(",".join(header) + "\n")
-        np.savetxt(fh, data, delimiter=",", fmt="%.9g")
+    write_table(path, header, data)
 
 
 def max_pretension(robot: CableRobot, q: np.ndarray, upper: float = 20.0) -> float:
@@ -135,7 +125,7 @@ def _write_weight(path: Path, tests: list[tuple[str, float, WeightTest]]) -> Non
     ]
     header = ["case", "mass", "t_min", "sag", "k_measured", "k_z", "rel_diff", "converged"]
     header.append("slack")
-    _write_csv(path, header, rows)
+    write_rows(path, header, rows)
 
 
 def _write_max(path: Path, smap: StiffnessMap, mx: StiffnessMaximum) -> None:
@@ -144,7 +134,7 @@ def _write_max(path: Path, smap: StiffnessMap, mx: StiffnessMaximum) -> None:
         ["best sample", *smap.ik[smap.best].q.tolist(), best.k_z, best.trace_Kt],
         ["null-space maximum", *mx.q.tolist(), mx.stiffness.k_z, mx.stiffness.trace_Kt],
     ]
-    _write_csv(path, ["case", *[f"q{i}" for i in range(1, 9)], "k_z", "trace_Kt"], rows)
+    write_rows(path, ["case", *[f"q{i}" for i in range(1, 9)], "k_z", "trace_Kt"], rows)
 
 
 def _backbone(robot: CableRobot, q: np.ndarray) -> np.ndarray:
@@ -161,17 +151,17 @@ def _plots(
     tests: list[tuple[str, float, WeightTest]],
     move: ArmMove,
 ) -> list[str]:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib import colormaps
+    from matplotlib.cm import ScalarMappable
+    from matplotlib.colors import Normalize
 
     files = []
     n = np.arange(1, len(smap.points) + 1)
     trace = np.array([s.trace_Kt for s in smap.stiffness])
     kz = np.array([s.k_z for s in smap.stiffness])
 
-    fig, ax = plt.subplots(figsize=(7, 4))
+    fig = new_figure(figsize=(7, 4))
+    ax = fig.subplots()
     ax.plot(n, trace, "o-", label="trace K_t (cablekit)")
     ax.axhline(mx.stiffness.trace_Kt, ls="--", color="C0", label="null-space maximum")
     ax.plot([SEED_MAX_N, SEED_MIN_N], [SEED_MAX, SEED_MIN], "r*", ms=10, label="seed: max / min")
@@ -196,7 +186,8 @@ def _plots(
     r_grid = np.linspace(0.6 * radius, 1.25 * radius, 20)
     A, R = np.meshgrid(a_grid, r_grid)
     V = np.interp(A, a_ext, v_ext)
-    fig, ax = plt.subplots(figsize=(5.5, 5))
+    fig = new_figure(figsize=(5.5, 5))
+    ax = fig.subplots()
     mesh = ax.pcolormesh(R * np.sin(A), R * np.cos(A), V, shading="auto", cmap="jet")
     ax.scatter(smap.points[:, 1], smap.points[:, 2], c="k", s=12)
     for k, p in enumerate(smap.points):
@@ -210,10 +201,10 @@ def _plots(
     save_figure(fig, out / "arm_stiffness_contour.png", dpi=110)
     files.append("arm_stiffness_contour.png")
 
-    fig = plt.figure(figsize=(7, 5.5))
+    fig = new_figure(figsize=(7, 5.5))
     ax3 = fig.add_subplot(projection="3d")
-    cmap = plt.get_cmap("jet")
-    norm = plt.Normalize(trace.min(), trace.max())
+    cmap = colormaps["jet"]
+    norm = Normalize(trace.min(), trace.max())
     for ik, value in zip(smap.ik, trace):
         pts = _backbone(robot, ik.q)
         ax3.plot(pts[:, 0], pts[:, 1], pts[:, 2], color=cmap(norm(value)), lw=1.5)
@@ -224,13 +215,14 @@ def _plots(
     ax3.set_ylabel("y [m]")
     ax3.set_zlabel("z [m]")
     ax3.set_title("24 configurations coloured by trace K_t")
-    fig.colorbar(plt.cm.ScalarMappable(norm=norm, cmap=cmap), ax=ax3, label="trace K_t [N/m]")
+    fig.colorbar(ScalarMappable(norm=norm, cmap=cmap), ax=ax3, label="trace K_t [N/m]")
     ax3.legend(loc="upper left")
     fig.tight_layout()
     save_figure(fig, out / "arm_configurations.png", dpi=110)
     files.append("arm_configurations.png")
 
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    fig = new_figure(figsize=(10, 4))
+    axes = fig.subplots(1, 2)
     big = [(f"{name}, {t_min:.3g} N min", w) for name, t_min, w in tests if w.mass == MASS]
     labels = [name if w.converged and not w.slack else name + " (slack)" for name, w in big]
     axes[0].barh(labels, [w.sag * 1e3 for _, w in big])
@@ -253,7 +245,8 @@ def _plots(
     files.append("arm_weight_test.png")
 
     c = move.cables
-    fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    fig = new_figure(figsize=(8, 6))
+    axes = fig.subplots(2, 1, sharex=True)
     for i, name in enumerate(robot.cable_names):
         axes[0].plot(c.t, c.displacement[:, i] * 1e3, label=name)
         axes[1].plot(c.t, c.velocity[:, i] * 1e3)

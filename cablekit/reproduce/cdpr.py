@@ -13,7 +13,6 @@ small; that contrast with cdpr6 (3.7 N/m over ~250 m spans) is the point.
 
 from __future__ import annotations
 
-import csv
 import json
 from pathlib import Path
 from typing import Any
@@ -22,8 +21,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from cablekit.control.inverse_dynamics import InverseDynamicsResult, inverse_dynamics
+from cablekit.io import new_figure, save_figure, write_table, write_text
 from cablekit.kinematics.cables import Catenary
-from cablekit.reproduce.files import atomic_write, save_figure, write_text
 from cablekit.robots import load_robot
 
 DESCRIPTION = "seed 000: cdpr6 inverse dynamics, straight vs catenary cables (+ cogiro8)"
@@ -103,10 +102,7 @@ def _write_csv(
             cat.lengths,
         ]
     )
-    with atomic_write(path) as f:
-        writer = csv.writer(f)
-        writer.writerow(_columns(m))
-        writer.writerows([f"{x:.12g}" for x in row] for row in table)
+    write_table(path, _columns(m), table)
 
 
 def _per_cable(values: FloatArray) -> list[float]:
@@ -201,19 +197,15 @@ def _plots(
     shape: FloatArray,
     chords: FloatArray,
 ) -> list[str]:
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
     written = []
     labels = [f"cable {i + 1}" for i in range(st.tensions.shape[1])]
 
-    def save(fig: Figure, name: str) -> None:
-        FigureCanvasAgg(fig)
+    def save(fig: Any, name: str) -> None:
         fig.tight_layout()
         save_figure(fig, out / name, dpi=90)
         written.append(name)
 
-    fig = Figure(figsize=(10, 4))
+    fig = new_figure(figsize=(10, 4))
     ax = fig.add_subplot(1, 2, 1, projection="3d")
     ax.plot(q[:, 0], q[:, 1], q[:, 2])
     ax.set(xlabel="x [m]", ylabel="y [m]", zlabel="z [m]", title="platform trajectory (Fig. 7)")
@@ -224,7 +216,7 @@ def _plots(
     ax2.legend()
     save(fig, "cdpr_trajectory.png")
 
-    fig = Figure(figsize=(10, 4))
+    fig = new_figure(figsize=(10, 4))
     ax, ax2 = fig.subplots(1, 2)
     for k, name in enumerate("xy"):
         ax.plot(t, st.wrench[:, k], label=f"F{name}")
@@ -238,7 +230,7 @@ def _plots(
         (st, "straight", "straight-line model (Fig. 11-12)"),
         (cat, "catenary", "catenary model (Fig. 14-15)"),
     ):
-        fig = Figure(figsize=(10, 4))
+        fig = new_figure(figsize=(10, 4))
         ax, ax2 = fig.subplots(1, 2)
         ax.plot(t, sol.tensions)
         ax.set(xlabel="t [s]", ylabel="tension at the platform [N]", title=f"tensions, {title}")
@@ -247,7 +239,7 @@ def _plots(
         ax2.set(xlabel="t [s]", ylabel="length - length(0) [m]", title=f"lengths, {title}")
         save(fig, f"cdpr_{tag}.png")
 
-    fig = Figure(figsize=(10, 4))
+    fig = new_figure(figsize=(10, 4))
     ax, ax2 = fig.subplots(1, 2)
     ax.plot(t, cat.tensions - st.tensions)
     ax.set(xlabel="t [s]", ylabel="Tc - T [N]", title="tension: catenary - straight")
@@ -256,7 +248,7 @@ def _plots(
     ax2.set(xlabel="t [s]", ylabel="Lc - L [m]", title="length: catenary arc - chord")
     save(fig, "cdpr_difference.png")
 
-    fig = Figure(figsize=(10, 4))
+    fig = new_figure(figsize=(10, 4))
     ax, ax2 = fig.subplots(1, 2)
     for i in range(shape.shape[0]):
         horiz = np.linalg.norm(shape[i, :, :2] - shape[i, -1, :2], axis=1)
@@ -298,11 +290,7 @@ def _cogiro(out: Path, plots: bool) -> list[str]:
         f"L - L0 up to {np.nanmax(cat.lengths - cat.unstretched) * 1e3:.1f} mm",
     ]
     if plots:
-        from matplotlib.backends.backend_agg import FigureCanvasAgg
-        from matplotlib.figure import Figure
-
-        fig = Figure(figsize=(10, 4))
-        FigureCanvasAgg(fig)
+        fig = new_figure(figsize=(10, 4))
         ax, ax2 = fig.subplots(1, 2)
         ax.plot(t, st.tensions)
         ax.axhline(lo[0], color="k", ls=":")

@@ -30,7 +30,6 @@ With plots, a PNG beside each CSV.
 
 from __future__ import annotations
 
-import csv
 import json
 from pathlib import Path
 from typing import Any
@@ -41,10 +40,10 @@ from numpy.typing import NDArray
 from cablekit.control import inverse_dynamics, simulate
 from cablekit.control.cable_forces import held_wrench
 from cablekit.control.statics import cable_springs, weight_test
+from cablekit.io import new_figure, save_figure, write_table, write_text
 from cablekit.kinematics import forward_kinematics
 from cablekit.kinematics.cables import CableModel, Catenary, Elastic
 from cablekit.reproduce.cdpr import cogiro_trajectory, seed_trajectory
-from cablekit.reproduce.files import atomic_write, save_figure, write_text
 from cablekit.robots import CableRobot, load_robot
 
 DESCRIPTION = (
@@ -63,20 +62,11 @@ CDPR6_SECONDS = 4.0
 DASHPOT_TIME = 0.02
 #: Tip mass of the arm test [kg], its joint offset from 0 [rad] and duration [s].
 ARM_MASS, ARM_OFFSET, ARM_SECONDS = 0.1, 0.1, 2.0
-#: Number format of the CSV files (full precision).
-FMT = "{:.17g}"
 
 
 def steel_ea(robot: CableRobot) -> float:
     """EA [N] of a steel rope of the robot's cable unit weight: E w / (rho g)."""
     return STEEL_E * robot.cables[0].unit_weight / (STEEL_DENSITY * robot.gravity)
-
-
-def _write(path: Path, header: list[str], rows: FloatArray) -> None:
-    with atomic_write(path) as f:
-        writer = csv.writer(f)
-        writer.writerow(header)
-        writer.writerows([FMT.format(x) for x in row] for row in rows)
 
 
 def _inertial_wrench(robot: CableRobot, q: FloatArray, v: FloatArray, a: FloatArray) -> FloatArray:
@@ -179,7 +169,7 @@ def _cdpr6(out: Path, plots: bool, numbers: dict[str, Any]) -> list[str]:
         robot, t, q, v, a, [("straight", "straight"), ("catenary", "catenary")], numbers
     )
     lines += more
-    _write(
+    write_table(
         out / "forward_roundtrip.csv",
         ["t", "model", "pose_error_m", "angle_error_rad", "tension_error"],
         table,
@@ -223,7 +213,7 @@ def _cdpr6(out: Path, plots: bool, numbers: dict[str, Any]) -> list[str]:
     rows = np.column_stack(
         [sim.t, ref[:n, [0, 1, 2, 5]], sim.q[:, [0, 1, 2, 5]], err, sim.tensions]
     )
-    _write(out / "forward_sim_cdpr6.csv", header, rows[::10])
+    write_table(out / "forward_sim_cdpr6.csv", header, rows[::10])
     if plots:
         _plot_sim(out / "forward_sim_cdpr6.png", "cdpr6 open loop", sim.t, err, sim.tensions)
         _animation(out / "forward_sim_cdpr6.html", robot, model, sim, rest[: len(sim.t)])
@@ -258,7 +248,7 @@ def _cogiro8(out: Path, plots: bool, numbers: dict[str, Any]) -> list[str]:
         f"{np.sqrt(np.mean(err**2)) * 1e3:.2f} mm; slack samples {int(sim.slack.any(axis=1).sum())}"
     )
     header = ["t", "position_error_m"] + [f"T{i + 1}" for i in range(robot.num_cables)]
-    _write(
+    write_table(
         out / "forward_sim_cogiro8.csv", header, np.column_stack([sim.t, err, sim.tensions])[::10]
     )
     if plots:
@@ -284,13 +274,11 @@ def _arm8(out: Path, plots: bool, numbers: dict[str, Any]) -> list[str]:
     z0 = robot.frame_position(q_ref, "tool")[2]
     tip = np.array([robot.frame_position(qq, "tool")[2] for qq in sim.q])
     sag = z0 - tip
-    _write(out / "forward_arm8.csv", ["t", "tip_z_m", "sag_m"], np.column_stack([sim.t, tip, sag]))
+    write_table(
+        out / "forward_arm8.csv", ["t", "tip_z_m", "sag_m"], np.column_stack([sim.t, tip, sag])
+    )
     if plots:
-        from matplotlib.backends.backend_agg import FigureCanvasAgg
-        from matplotlib.figure import Figure
-
-        fig = Figure(figsize=(6, 3.5))
-        FigureCanvasAgg(fig)
+        fig = new_figure(figsize=(6, 3.5))
         ax = fig.subplots()
         ax.plot(sim.t, sag * 1e3, label="simulated")
         ax.axhline(wt.sag * 1e3, color="k", ls=":", label="weight_test statics")
@@ -313,11 +301,7 @@ def _arm8(out: Path, plots: bool, numbers: dict[str, Any]) -> list[str]:
 
 
 def _plot_sim(path: Path, title: str, t: FloatArray, err: FloatArray, tensions: FloatArray) -> None:
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(10, 4))
-    FigureCanvasAgg(fig)
+    fig = new_figure(figsize=(10, 4))
     ax, ax2 = fig.subplots(1, 2)
     ax.semilogy(t, np.maximum(err, 1e-12))
     ax.set(xlabel="t [s]", ylabel="position error [m]", title=f"{title}: tracking error")

@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import NamedTuple
 
 from cablekit.errors import CablekitError, ViewerError
-from cablekit.reproduce.files import write_text
+from cablekit.io import write_text
 from cablekit.viz.static_html import EmbeddedScene, read_embedded, scene_page
 
 __all__ = ["REPORT_NAME", "StudyResult", "write_report"]

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from cablekit.commands.info import robot_summary
-from cablekit.reproduce.files import write_text
+from cablekit.io import write_text
 from cablekit.robots import BUNDLED_ROBOTS, load_robot
 
 DESCRIPTION = "summaries of the bundled robots"

@@ -42,7 +42,7 @@ from cablekit.control.admittance import Admittance
 from cablekit.errors import CablekitError
 from cablekit.hardware.loop import LoopStatus, TensionInput, TensionLoop
 from cablekit.hardware.plant import CableRig, arm8_cable_stiffness
-from cablekit.reproduce.files import atomic_write, save_figure
+from cablekit.io import atomic_write, format_rows, new_figure, save_figure
 
 DESCRIPTION = "seed 002: tension hold and steps, admittance loop on the emulated C610 (1 kHz)"
 
@@ -63,7 +63,6 @@ HOLD_DURATION = 5.0  #: [s]
 STEP_LEVELS = (4, 5, 6, 7, 8, 9, 10, 9, 8, 7, 6, 5, 4)  #: [N]
 STEP_PERIOD = 0.5  #: [s] per level
 FLUSH_EVERY = 500  #: samples per block written (and flushed) to the CSV file
-FMT = "%.10g"  #: number format of the CSV files
 
 
 #: A sink of samples: called with a (6, k) block of :class:`Run` columns (t, f_ref, f_meas,
@@ -163,7 +162,7 @@ def csv_sink(handle: IO[Any], columns: Sequence[str]) -> Sink:
     handle.flush()
 
     def sink(block: np.ndarray) -> None:
-        np.savetxt(handle, block[index].T, delimiter=",", fmt=FMT)
+        handle.write(format_rows(block[index].T))
         handle.flush()
 
     return sink
@@ -186,17 +185,13 @@ def _experiment(
 
 
 def _plot(out: Path, hold: Run, steps: Run) -> list[str]:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     files = []
     for name, run, title in (
         ("tension_hold", hold, "Tension hold at 4 N with a push each way (seed Fig. 17a, d)"),
         ("tension_steps", steps, "Tension steps 4 -> 10 -> 4 N (seed Fig. 17b, c, e, f)"),
     ):
-        fig, (top, bottom) = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
+        fig = new_figure(figsize=(8, 5.5))
+        top, bottom = fig.subplots(2, 1, sharex=True)
         top.plot(run.t, run.f_meas, lw=0.6, label="f_meas (sensor)")
         top.plot(run.t, run.f_ref, "k--", lw=1.0, label="f_ref")
         if name == "tension_hold":

@@ -97,7 +97,7 @@ class Viewer(abc.ABC):
         Raises:
             ViewerError: The file cannot be written (the message says why).
         """
-        from cablekit.reproduce.files import write_text
+        from cablekit.io import write_text
 
         target = Path(path)
         text = self.static_html()

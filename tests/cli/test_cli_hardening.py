@@ -215,7 +215,7 @@ def test_reproduce_into_an_empty_path_is_refused(tmp_path: Path, capsys) -> None
 
 
 def test_atomic_write_leaves_the_old_file_on_failure(tmp_path: Path) -> None:
-    from cablekit.reproduce.files import atomic_write
+    from cablekit.io import atomic_write
 
     path = tmp_path / "a.csv"
     path.write_text("old\n")

@@ -44,7 +44,7 @@ bench: install
 	$(BIN)/python benchmarks/run_all.py
 
 urdf: install
-	$(BIN)/python -m cablekit.robots.generate
+	cd $(VENV) && bin/python -m cablekit.robots.generate  # not from the root: see cablekit/__init__.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info out

@@ -13,15 +13,21 @@ _warnings.filterwarnings(
     "ignore", "Please update your 'hppfcl'", DeprecationWarning, module="hppfcl"
 )
 
-# The subpackages live beside this folder in a source checkout (robots/,
-# kinematics/, ... mapped by [tool.setuptools.package-dir]). When Python finds
-# this folder first (a command run from the checkout's root), search the
-# checkout root for them too, so `python -m cablekit...` works there as well.
-_root = _Path(__file__).absolute().parent.parent
-if (_root / "pyproject.toml").is_file() and (_root / "robots" / "__init__.py").is_file():
-    __path__.append(str(_root))
+# In a source checkout the subpackages live beside this folder (robots/,
+# kinematics/, ...), and the install maps them into cablekit
+# ([tool.setuptools.package-dir]). Python imports this folder itself only when
+# the checkout's root comes first on sys.path (python -m / -c run there): say
+# so, instead of failing later on a missing subpackage.
+_here = _Path(__file__).absolute().parent
+if not (_here / "robots").exists() and (_here.parent / "robots" / "__init__.py").is_file():
+    raise ImportError(
+        f"cablekit was imported from its source folder {_here}, which does not hold its "
+        "subpackages (robots/, kinematics/, ... live beside it; the install maps them in). "
+        "Run the installed command (.venv/bin/cablekit, or make), run python from another "
+        "folder, or use python -P (Python >= 3.11) so the current folder is not searched first."
+    )
 
-from cablekit.errors import (  # noqa: E402  (after the __path__ set-up)
+from cablekit.errors import (  # noqa: E402  (after the source-folder check)
     AdmittanceError,
     CablekitError,
     CablekitWarning,

@@ -47,15 +47,28 @@ def test_commands_registry_modules_register() -> None:
 HEAVY = ("pinocchio", "matplotlib", "meshcat", "scipy", "can", "placo", "osqp")
 
 
-def test_parser_imports_no_heavy_package() -> None:
+def test_parser_imports_no_heavy_package(tmp_path: Path) -> None:
     code = (
         "import cablekit.cli, sys; cablekit.cli.build_parser(); "
         f"print(sorted(m for m in sys.modules if m.split('.')[0] in {set(HEAVY)!r}))"
     )
     result = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=True
-    )
+        [sys.executable, "-c", code],
+        capture_output=True, text=True, timeout=60, check=True,
+        cwd=tmp_path,  # not the checkout root (its cablekit/ is the bare source folder)
+    )  # fmt: skip
     assert result.stdout.strip() == "[]"
+
+
+def test_importing_the_bare_source_folder_says_what_to_do() -> None:
+    """From the checkout's root Python finds cablekit/ without its subpackages: a clear error."""
+    root = Path(__file__).resolve().parents[2]
+    result = subprocess.run(
+        [sys.executable, "-c", "import cablekit"], capture_output=True, text=True, timeout=60,
+        cwd=root,
+    )  # fmt: skip
+    assert result.returncode != 0
+    assert "source folder" in result.stderr and "python -P" in result.stderr
 
 
 def test_package_names_load_on_first_use() -> None:

@@ -290,13 +290,14 @@ def test_a_number_option_given_a_double_dash(argv, capsys, tmp_path, monkeypatch
     assert "needs a number" in capsys.readouterr().err
 
 
-def test_ctrl_c_during_a_selftest_stops_it_at_once():
+def test_ctrl_c_during_a_selftest_stops_it_at_once(tmp_path):
     """SIGINT is handled at the next sample, never inside the bus (it once left a run blocked)."""
     import time
 
     for delay in (1.2, 1.7, 2.2):
         proc = subprocess.Popen(
             [sys.executable, "-m", "cablekit", "hw", "selftest", "--duration", "600"],
+            cwd=tmp_path,  # not the checkout root (its cablekit/ is the bare source folder)
             stdout=subprocess.DEVNULL,
             stderr=subprocess.PIPE,
             text=True,

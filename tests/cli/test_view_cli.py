@@ -118,6 +118,7 @@ def test_serve_keeps_a_live_server_until_interrupted(tmp_path: Path) -> None:
     out = tmp_path / "live.html"
     proc = subprocess.Popen(
         [sys.executable, "-m", "cablekit", "view", "arm", "--html", str(out), "--serve"],
+        cwd=tmp_path,  # not the checkout root (its cablekit/ is the bare source folder)
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,

@@ -6,7 +6,10 @@ arm``); 2 bad input or a failure reading or writing a file (one line
 interrupted (Ctrl-C, one line ``cablekit: interrupted``); 141 (128 + SIGPIPE,
 as a shell reports a command killed by the signal) when the reader of stdout
 went away (``cablekit hw monitor | head -1``), silently. ``-v``/``--verbose``
-prints the traceback above the error line.
+prints the traceback above the error line and logs info (``-vv``: debug);
+``-q``/``--quiet`` logs errors only; the records of the standard
+:mod:`logging` module under ``cablekit`` (hardware faults) go to stderr.
+``--version`` prints the version.
 """
 
 from __future__ import annotations
@@ -20,7 +23,14 @@ from collections.abc import Sequence
 
 from cablekit.commands import COMMANDS, describe
 
-__all__ = ["EXIT_ERROR", "EXIT_INTERRUPTED", "EXIT_PIPE", "build_parser", "main"]
+__all__ = [
+    "EXIT_ERROR",
+    "EXIT_INTERRUPTED",
+    "EXIT_PIPE",
+    "build_parser",
+    "configure_logging",
+    "main",
+]
 
 EXIT_ERROR = 2  #: bad input, unreadable or unwritable file
 EXIT_INTERRUPTED = 130  #: Ctrl-C (128 + SIGINT)
@@ -36,12 +46,49 @@ def build_parser() -> argparse.ArgumentParser:
         "130 interrupted, 141 stdout closed",
     )
     parser.add_argument(
-        "-v", "--verbose", action="store_true", help="print the traceback of an error"
+        "--version", action="version", version=f"cablekit {_version()}", help="print the version"
     )
+    noise = parser.add_mutually_exclusive_group()
+    noise.add_argument(
+        "-v",
+        "--verbose",
+        action="count",
+        default=0,
+        help="log more (-v: info and the traceback of an error, -vv: debug)",
+    )
+    noise.add_argument("-q", "--quiet", action="store_true", help="log errors only (no warnings)")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name in COMMANDS:
         importlib.import_module(name).register(sub)
     return parser
+
+
+def _version() -> str:
+    from cablekit import __version__
+
+    return __version__
+
+
+def configure_logging(verbose: int, quiet: bool) -> None:
+    """Send the ``logging`` records of cablekit (hardware faults, progress) to stderr.
+
+    Warnings by default, errors only with ``quiet``, info with one ``-v``,
+    debug with two. One handler on the ``cablekit`` logger (the root logger
+    is left alone), replaced on a second call.
+    """
+    import logging
+
+    level = logging.ERROR if quiet else (logging.WARNING, logging.INFO)[min(verbose, 1)]
+    if verbose >= 2:
+        level = logging.DEBUG
+    logger = logging.getLogger("cablekit")
+    for old in [h for h in logger.handlers if getattr(h, "cablekit_cli", False)]:
+        logger.removeHandler(old)
+    handler = logging.StreamHandler(sys.stderr)
+    handler.cablekit_cli = True  # type: ignore[attr-defined]
+    handler.setFormatter(logging.Formatter("cablekit: %(levelname)s: %(name)s: %(message)s"))
+    logger.addHandler(handler)
+    logger.setLevel(level)
 
 
 def _check_numbers(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
@@ -83,6 +130,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     _check_numbers(parser, args)
+    configure_logging(args.verbose, args.quiet)
     try:
         return int(args.run(args))
     except KeyboardInterrupt:

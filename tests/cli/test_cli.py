@@ -115,3 +115,33 @@ def test_reproduce_unwritable_output(tmp_path: Path, capsys: pytest.CaptureFixtu
     blocker.write_text("")
     assert main(["reproduce", "robots", "--out", str(blocker / "sub")]) == 2
     assert "cannot create output folder" in capsys.readouterr().err
+
+
+def test_version_and_log_levels(capsys) -> None:
+    import logging
+
+    import cablekit
+    from cablekit.cli import configure_logging
+
+    with pytest.raises(SystemExit) as exc:
+        main(["--version"])
+    assert (
+        exc.value.code == 0
+        and capsys.readouterr().out.strip() == f"cablekit {cablekit.__version__}"
+    )
+    log = logging.getLogger("cablekit.hardware")
+    for argv, shown in (([], {"W", "E"}), (["-v"], {"I", "W", "E"}), (["-q"], {"E"})):
+        configure_logging(argv.count("-v"), "-q" in argv)
+        capsys.readouterr()
+        log.info("I")
+        log.warning("W")
+        log.error("E")
+        err = capsys.readouterr().err
+        assert {x for x in "IWE" if f"cablekit.hardware: {x}" in err} == shown, (argv, err)
+    assert main(["-q", "info", "cdpr6"]) == 0
+    with pytest.raises(SystemExit):  # -v and -q together is a usage error
+        main(["-v", "-q", "info"])
+    logger = logging.getLogger("cablekit")  # leave no handler on a closed capture stream
+    for h in [h for h in logger.handlers if getattr(h, "cablekit_cli", False)]:
+        logger.removeHandler(h)
+    logger.setLevel(logging.NOTSET)

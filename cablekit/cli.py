@@ -16,10 +16,12 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import logging
 import os
 import sys
 import traceback
 from collections.abc import Sequence
+from typing import TextIO
 
 from cablekit.commands import COMMANDS, describe
 
@@ -69,6 +71,18 @@ def _version() -> str:
     return __version__
 
 
+class _Stderr(logging.StreamHandler):
+    """A stream handler writing to whatever ``sys.stderr`` is when a record comes."""
+
+    @property
+    def stream(self) -> TextIO:
+        return sys.stderr
+
+    @stream.setter
+    def stream(self, value: object) -> None:
+        pass
+
+
 def configure_logging(verbose: int, quiet: bool) -> None:
     """Send the ``logging`` records of cablekit (hardware faults, progress) to stderr.
 
@@ -76,16 +90,13 @@ def configure_logging(verbose: int, quiet: bool) -> None:
     debug with two. One handler on the ``cablekit`` logger (the root logger
     is left alone), replaced on a second call.
     """
-    import logging
-
     level = logging.ERROR if quiet else (logging.WARNING, logging.INFO)[min(verbose, 1)]
     if verbose >= 2:
         level = logging.DEBUG
     logger = logging.getLogger("cablekit")
-    for old in [h for h in logger.handlers if getattr(h, "cablekit_cli", False)]:
+    for old in [h for h in logger.handlers if isinstance(h, _Stderr)]:
         logger.removeHandler(old)
-    handler = logging.StreamHandler(sys.stderr)
-    handler.cablekit_cli = True  # type: ignore[attr-defined]
+    handler = _Stderr()
     handler.setFormatter(logging.Formatter("cablekit: %(levelname)s: %(name)s: %(message)s"))
     logger.addHandler(handler)
     logger.setLevel(level)

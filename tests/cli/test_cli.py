@@ -142,6 +142,6 @@ def test_version_and_log_levels(capsys) -> None:
     with pytest.raises(SystemExit):  # -v and -q together is a usage error
         main(["-v", "-q", "info"])
     logger = logging.getLogger("cablekit")  # leave no handler on a closed capture stream
-    for h in [h for h in logger.handlers if getattr(h, "cablekit_cli", False)]:
+    for h in [h for h in logger.handlers if type(h).__name__ == "_Stderr"]:
         logger.removeHandler(h)
     logger.setLevel(logging.NOTSET)

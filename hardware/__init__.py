@@ -13,6 +13,15 @@ from cablekit.hardware.loop import (
 from cablekit.hardware.motors import C610Group, MotorGroup
 from cablekit.hardware.plant import CablePlant, CableRig, SimulatedTensionSensor
 from cablekit.hardware.polling import PolledSensor, SensorPoller
+from cablekit.hardware.rig import Drive, Measurements, Rig, SensorSlot
+from cablekit.hardware.runner import (
+    Controller,
+    HoldPosition,
+    HoldTension,
+    LoopRunner,
+    RunResult,
+    RunStatus,
+)
 from cablekit.hardware.sensors import (
     DataType,
     ModbusTensionSensor,
@@ -21,9 +30,22 @@ from cablekit.hardware.sensors import (
     TensionSensor,
     WordOrder,
 )
+from cablekit.hardware.telemetry import Telemetry, replay
 
 __all__ = [
     "C610Emulator",
+    "Controller",
+    "Drive",
+    "HoldPosition",
+    "HoldTension",
+    "LoopRunner",
+    "Measurements",
+    "Rig",
+    "RunResult",
+    "RunStatus",
+    "SensorSlot",
+    "Telemetry",
+    "replay",
     "C610Group",
     "CablePlant",
     "CableRig",

@@ -27,12 +27,12 @@ import itertools
 import math
 import os
 import struct
-from collections.abc import Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 import can
 
-from cablekit.hardware.c610 import COUNTS_PER_TURN, feedback_id
+from cablekit.hardware.c610 import COUNTS_PER_TURN, MultiTurnEncoder, feedback_id
 from cablekit.hardware.motors import C610Group
 
 __all__ = ["C610Emulator", "EmulatedGroup", "MotorState"]
@@ -140,6 +140,10 @@ class EmulatedGroup(C610Group):
         max_age: See :class:`~cablekit.hardware.C610Group` (emulated time) [s].
         current_tolerance: See :class:`~cablekit.hardware.C610Group` [A].
         ignored_after: See :class:`~cablekit.hardware.C610Group` [-].
+        encoders: See :class:`~cablekit.hardware.C610Group`.
+        strict: See :class:`~cablekit.hardware.C610Group`.
+        recorder: See :class:`~cablekit.hardware.C610Group`.
+        bus_name: See :class:`~cablekit.hardware.C610Group`.
     """
 
     _channels = itertools.count()
@@ -155,6 +159,10 @@ class EmulatedGroup(C610Group):
         max_age: float = 3e-3,
         current_tolerance: float = 1.0,
         ignored_after: int | None = 100,
+        encoders: Mapping[int, MultiTurnEncoder] | None = None,
+        strict: bool = False,
+        recorder: Callable[[can.Message], object] | None = None,
+        bus_name: str | None = None,
     ) -> None:
         name = channel or f"cablekit-emulated-{os.getpid()}-{next(self._channels)}"
         self.host = can.Bus(interface="virtual", channel=name)
@@ -169,6 +177,10 @@ class EmulatedGroup(C610Group):
                 clock=self.emulator.clock,
                 current_tolerance=current_tolerance,
                 ignored_after=ignored_after,
+                encoders=encoders,
+                strict=strict,
+                recorder=recorder,
+                bus_name=bus_name,
             )
         except BaseException:
             self.host.shutdown()

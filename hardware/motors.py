@@ -98,6 +98,7 @@ class _Port:
         self.writers: dict[int, weakref.ref[C610Group]] = {}
         self.pending: dict[int, list[can.Message]] = {}
         self.errors: list[can.Message] = []
+        self.unknown: list[can.Message] = []
 
     def writer(self, frame: int) -> C610Group | None:
         ref = self.writers.get(frame)
@@ -110,13 +111,14 @@ class _Port:
             self.errors.append(message)
             del self.errors[:-16]
             return
-        if message.is_extended_id or message.is_remote_frame:
-            return
         esc = message.arbitration_id - 0x200
-        if 1 <= esc <= MAX_ESCS:
-            queue = self.pending.setdefault(esc, [])
-            queue.append(message)
-            del queue[:-1000]  # an ESC nobody reads: keep its last second only
+        if message.is_extended_id or message.is_remote_frame or not 1 <= esc <= MAX_ESCS:
+            self.unknown.append(message)
+            del self.unknown[:-16]
+            return
+        queue = self.pending.setdefault(esc, [])
+        queue.append(message)
+        del queue[:-1000]  # an ESC nobody reads: keep its last second only
 
 
 _PORTS: weakref.WeakKeyDictionary[can.BusABC, _Port] = weakref.WeakKeyDictionary()
@@ -138,6 +140,15 @@ class C610Group:
             current and the command that counts as obeying it [A].
         ignored_after: Consecutive reads with a drive away from its command
             that make it a fault [-] (``None``: never).
+        encoders: Multi-turn encoder of each ESC (its gear and lead); default
+            the M2006 P36 on a 1 mm lead for every ESC.
+        strict: Refuse (a :class:`~cablekit.FrameDecodeError`) any frame that is
+            not the feedback of one of this group's ESCs: unknown ids, extended or
+            remote frames, another writer's command frames. For a group that
+            owns its bus.
+        recorder: Called with every frame received and sent (e.g. a
+            ``can.Logger``); sent frames are stamped with ``clock``.
+        bus_name: The bus' name in messages (default: python-can's channel info).
 
     Raises:
         CommandRangeError: Bad or repeated ESC ids.
@@ -154,6 +165,10 @@ class C610Group:
         clock: Callable[[], float] = time.time,
         current_tolerance: float = 1.0,
         ignored_after: int | None = 100,
+        encoders: Mapping[int, MultiTurnEncoder] | None = None,
+        strict: bool = False,
+        recorder: Callable[[can.Message], object] | None = None,
+        bus_name: str | None = None,
     ) -> None:
         ids = list(esc_ids)
         if not ids or len(set(ids)) != len(ids):
@@ -170,7 +185,10 @@ class C610Group:
         self.clock = clock
         self.current_tolerance = float(current_tolerance)
         self.ignored_after = ignored_after
-        self.encoders = {esc: MultiTurnEncoder() for esc in ids}
+        given = dict(encoders or {})
+        self.encoders = {esc: given.get(esc) or MultiTurnEncoder() for esc in ids}
+        self.strict = strict
+        self.recorder = recorder
         self.last_feedback: dict[int, Feedback] = {}
         self.closed = False
         self._stamp: dict[int, float] = {}
@@ -181,8 +199,11 @@ class C610Group:
         port = _PORTS.get(bus)
         if port is None:
             port = _PORTS[bus] = _Port(bus)
+        if bus_name:
+            port.name = bus_name
         self._port = port
         self._errors_seen = len(port.errors)
+        self._unknown_seen = len(port.unknown)
         for frame in self.frames:
             owner = port.writer(frame)
             if owner is not None:
@@ -202,8 +223,13 @@ class C610Group:
         return f"bus {self._port.name}, ESC {self.esc_ids}"
 
     def _send(self, frame: int, payload: bytes) -> None:
+        message = can.Message(arbitration_id=frame, data=payload, is_extended_id=False)
         try:
-            self.bus.send(can.Message(arbitration_id=frame, data=payload, is_extended_id=False))
+            self.bus.send(message)
+            if self.recorder is not None:
+                message.timestamp = self.clock()
+                message.is_rx = False
+                self.recorder(message)
         except (can.CanError, OSError) as exc:
             raise HardwareError(
                 f"cannot send command frame 0x{frame:03X} on {self.label}: {exc}"
@@ -211,9 +237,12 @@ class C610Group:
 
     def _recv(self, timeout: float) -> can.Message | None:
         try:
-            return self.bus.recv(timeout=timeout)
+            message = self.bus.recv(timeout=timeout)
         except (can.CanError, OSError) as exc:
             raise HardwareError(f"cannot receive on {self.label}: {exc}") from exc
+        if message is not None and self.recorder is not None:
+            self.recorder(message)
+        return message
 
     def send_currents(self, currents: Sequence[float]) -> None:
         """Command one current [A] per ESC, in ``esc_ids`` order (|i| <= 10 A).
@@ -263,6 +292,24 @@ class C610Group:
                 "(check wiring, termination, bitrate, bus-off)"
             )
         self._errors_seen = len(errors)
+        if not self.strict:
+            return
+        unknown = self._port.unknown
+        if len(unknown) > self._unknown_seen:
+            self._unknown_seen = len(unknown)
+            self._refuse(unknown[-1])
+        for esc in list(self._port.pending):
+            if esc not in self.encoders:
+                self._refuse(self._port.pending.pop(esc)[-1])
+
+    def _refuse(self, frame: can.Message) -> None:
+        ids = ", ".join(f"0x{0x200 + esc:03X}" for esc in self.esc_ids)
+        kind = "extended" if frame.is_extended_id else "remote" if frame.is_remote_frame else "data"
+        raise FrameDecodeError(
+            f"unknown {kind} frame on {self.label}; valid: the feedback ids {ids} only",
+            frame.arbitration_id,
+            bytes(frame.data),
+        )
 
     def _take(self) -> None:
         """Decode the frames filed for this group's ESCs, oldest first."""
@@ -343,6 +390,11 @@ class C610Group:
                     f"{self._away[esc]} reads; valid: within {tolerance:g} A of the command"
                 )
         self._previous = dict(self._commanded)
+
+    @property
+    def stamps(self) -> dict[int, float]:
+        """Timestamp of each ESC's newest feedback frame [s] (``clock``'s time base)."""
+        return dict(self._stamp)
 
     def travel(self) -> list[float]:
         """Cable travel of every ESC's lead screw since homing [m]."""

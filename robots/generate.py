@@ -256,7 +256,7 @@ def arm_spec(p: ArmParams) -> str:
         "tension_max": p.tension_max,
         "l_drive": p.l_drive,
     }
-    return _spec(
+    text = _spec(
         p.name,
         f"{p.name}.urdf",
         p.gravity,
@@ -265,6 +265,31 @@ def arm_spec(p: ArmParams) -> str:
         cables,
         description="Variable-stiffness arm of seed 002; routing as DESIGN.md section 5.",
     )
+    return text + _arm_hardware(p, [name for name, _ in cables])
+
+
+def _arm_hardware(p: ArmParams, cables: Sequence[str]) -> str:
+    """The ``[hardware]`` table: cables fill the buses in order, one sensor line per bus."""
+    lines = [
+        "",
+        "[hardware]",
+        f"buses = {_toml_value(list(p.buses))}",
+        f"bitrate = {p.bitrate}  # [bit/s] every CAN bus",
+        f"sensor_lines = {p.sensor_lines}  # RS485 lines (Modbus RTU), 0..{p.sensor_lines - 1}",
+        f"sensor_baud = {p.sensor_baud}  # [bit/s] every RS485 line",
+        "",
+        "[hardware.cables]  # bus, ESC id 1..8, sensor line and Modbus unit id",
+    ]
+    per_line = -(-len(cables) // p.sensor_lines)
+    for index, cable in enumerate(cables):
+        bus = p.buses[index // p.drives_per_bus]
+        esc = index % p.drives_per_bus + 1
+        line, unit = divmod(index, per_line)
+        lines.append(
+            f'{cable} = {{ bus = "{bus}", esc = {esc}, sensor_line = {line}, '
+            f"sensor_unit = {unit + 1}, lead_mm = {_f(p.lead_mm)}, gear = {_f(p.gear)} }}"
+        )
+    return "\n".join(lines) + "\n"
 
 
 def generated_files(root: Path) -> dict[Path, str]:

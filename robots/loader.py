@@ -123,6 +123,7 @@ def robot_from_spec(spec: RobotSpec) -> CableRobot:
             neutral=spec.neutral,
             euler_joints=spec.euler_joints,
             urdf_path=path,
+            hardware=spec.hardware,
         )
     except FrameNotFoundError:
         raise

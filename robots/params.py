@@ -151,6 +151,14 @@ class ArmParams:
         tension_min: Lower tension bound [N].
         tension_max: Upper tension bound [N].
         unit_weight: Cable weight per unit length [N/m] (negligible here).
+        buses: The CAN buses of the drives (C610 ESCs), in order.
+        bitrate: Every CAN bus' bitrate [bit/s].
+        drives_per_bus: Drives per bus, ESC 1..n; cables fill the buses in order.
+        sensor_lines: RS485 lines of the tension sensors (one per CAN bus: 6 sensors
+            a line, 72.7 Hz each at 115 200 baud; one line would give 36 Hz).
+        sensor_baud: Every RS485 line's baud rate [bit/s].
+        lead_mm: Cable travel per output-shaft turn of each lead screw [mm].
+        gear: Rotor turns per output-shaft turn (M2006 P36) [-].
     """
 
     name: str = "arm8"
@@ -171,6 +179,13 @@ class ArmParams:
     tension_min: float = 1.0
     tension_max: float = 800.0
     unit_weight: float = 0.0
+    buses: tuple[str, ...] = ("can0", "can1")
+    bitrate: int = 1_000_000
+    drives_per_bus: int = 6
+    sensor_lines: int = 2
+    sensor_baud: int = 115_200
+    lead_mm: float = 1.0
+    gear: float = 36.0
 
     def hole_angle(self, module: int, j: int) -> float:
         """Angle beta [rad] of cable ``m{module}_c{j}`` (module 1-based)."""

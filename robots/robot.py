@@ -12,7 +12,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from cablekit.errors import ConfigurationError, FrameNotFoundError, GimbalLockError
-from cablekit.robots.spec import Cable, check_cables, invalid_gravity
+from cablekit.robots.spec import Cable, HardwareSpec, check_cables, invalid_gravity
 from cablekit.robots.urdf import build_model
 
 __all__ = ["CableRobot", "PlatformGeometry", "RouteSegments", "SpanGeometry", "point_hessians"]
@@ -137,6 +137,7 @@ class CableRobot:
         name: Robot name.
         cables: The cables in spec order.
         urdf_path: The URDF file, or ``None`` for a model built from text.
+        hardware: The spec's ``[hardware]`` table (drives and sensors), or ``None``.
     """
 
     def __init__(
@@ -149,6 +150,7 @@ class CableRobot:
         neutral: Sequence[float] | None = None,
         euler_joints: Sequence[str] = (),
         urdf_path: Path | None = None,
+        hardware: HardwareSpec | None = None,
     ) -> None:
         """Wrap ``model`` and check that every cable's route frames exist.
 
@@ -161,6 +163,7 @@ class CableRobot:
             euler_joints: (yaw, pitch, roll) joint names; configurations with
                 the pitch at +-pi/2 raise :class:`GimbalLockError`.
             urdf_path: Where the model came from.
+            hardware: The rig's drives and sensors (the spec's ``[hardware]``).
 
         Raises:
             FrameNotFoundError: A route names a frame the model lacks.
@@ -181,6 +184,7 @@ class CableRobot:
         self.name = name or model.name
         self.urdf_path = urdf_path
         self.cables = check_cables(cables)
+        self.hardware = hardware
         self.frame_names = [f.name for f in model.frames]
         self._route_ids = [
             np.array([self.frame_id(f, context=f"{self.name}: cable {c.name!r}") for f in c.route])

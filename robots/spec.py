@@ -21,6 +21,15 @@ A spec is a TOML file::
     name = "c1"
     route = ["anchor_1", "attach_1"]   # frames, winch end first
 
+    [hardware]                 # optional: the rig's drives and sensors (DESIGN.md section 12)
+    buses = ["can0", "can1"]   # CAN buses of the C610 ESCs
+    bitrate = 1000000          # [bit/s] every bus (default 1e6)
+    sensor_lines = 2           # RS485 (Modbus RTU) lines 0..n-1 (default 1)
+    sensor_baud = 115200       # [bit/s] every line (default 115200)
+
+    [hardware.cables]          # one entry per cable, every cable
+    c1 = { bus = "can0", esc = 1, sensor_line = 0, sensor_unit = 1, lead_mm = 1.0, gear = 36.0 }
+
 Cables can also be built in code with :class:`Cable` and passed to
 :func:`cablekit.load_robot`.
 """
@@ -43,7 +52,7 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover - exercised on Python 3.10 only
     import tomli as tomllib
 
-__all__ = ["Cable", "RobotSpec", "load_spec", "parse_spec"]
+__all__ = ["Cable", "CableHardware", "HardwareSpec", "RobotSpec", "load_spec", "parse_spec"]
 
 _CABLE_KEYS = ("unit_weight", "ea", "ea_per_tension", "tension_min", "tension_max", "l_drive")
 _TOP_KEYS = (
@@ -55,7 +64,12 @@ _TOP_KEYS = (
     "euler_joints",
     "cable_defaults",
     "cables",
+    "hardware",
 )
+_HARDWARE_KEYS = ("buses", "bitrate", "sensor_lines", "sensor_baud", "cables")
+_CABLE_HARDWARE_KEYS = ("bus", "esc", "sensor_line", "sensor_unit", "lead_mm", "gear")
+MAX_ESCS_PER_BUS = 8  #: C610 ESC ids 1..8 share one CAN bus
+MAX_UNIT_ID = 247  #: Modbus unit ids 1..247
 _CABLES_HEADER = re.compile(r"^\s*\[\[\s*cables\s*\]\]")
 
 
@@ -135,6 +149,121 @@ class Cable:
 
 
 @dataclass(frozen=True)
+class CableHardware:
+    """Where one cable's drive and tension sensor are.
+
+    Attributes:
+        bus: The CAN bus of its C610 ESC (one of :attr:`HardwareSpec.buses`).
+        esc: The ESC id on that bus, 1..8.
+        sensor_line: Its tension sensor's RS485 line, 0..``sensor_lines - 1``.
+        sensor_unit: The sensor's Modbus unit id on that line, 1..247.
+        lead_mm: Cable travel per output-shaft turn of the lead screw [mm].
+        gear: Rotor turns per output-shaft turn [-].
+    """
+
+    bus: str
+    esc: int
+    sensor_line: int = 0
+    sensor_unit: int = 1
+    lead_mm: float = 1.0
+    gear: float = 36.0
+
+
+@dataclass(frozen=True)
+class HardwareSpec:
+    """The ``[hardware]`` table: CAN buses, RS485 lines and each cable's place on them.
+
+    Construction checks it (:class:`SpecError` naming the cable and the valid
+    range): a known bus, ESC ids 1..8 without repeats on a bus (so at most 8
+    drives a bus), sensor lines in range, Modbus unit ids 1..247 without
+    repeats on a line, ``lead_mm`` and ``gear`` > 0.
+
+    Attributes:
+        buses: CAN bus names, in order.
+        cables: Cable name -> its :class:`CableHardware`, in spec cable order.
+        bitrate: Every CAN bus' bitrate [bit/s].
+        sensor_lines: Number of RS485 lines [-].
+        sensor_baud: Every RS485 line's baud rate [bit/s].
+    """
+
+    buses: tuple[str, ...]
+    cables: Mapping[str, CableHardware]
+    bitrate: float = 1e6
+    sensor_lines: int = 1
+    sensor_baud: float = 115200.0
+
+    def __post_init__(self) -> None:
+        """Check the table; raise :class:`SpecError` naming the bad value."""
+        buses = self.buses
+        if (
+            isinstance(buses, (str, bytes))
+            or not isinstance(buses, Iterable)
+            or not (buses := tuple(buses))
+            or not all(isinstance(b, str) and b for b in buses)
+            or len(set(buses)) != len(buses)
+        ):
+            raise SpecError(
+                f"hardware: buses = {short_repr(self.buses)} is invalid; valid: a non-empty "
+                'list of distinct bus names (e.g. ["can0", "can1"])'
+            )
+        object.__setattr__(self, "buses", buses)
+        for key, value in (("bitrate", self.bitrate), ("sensor_baud", self.sensor_baud)):
+            if not _is_number(value) or not (0 < value < math.inf):
+                raise SpecError(f"hardware: {key} = {value!r} is invalid; valid: [bit/s] > 0")
+        lines = self.sensor_lines
+        if isinstance(lines, bool) or not isinstance(lines, int) or lines < 1:
+            raise SpecError(
+                f"hardware: sensor_lines = {short_repr(lines)} is invalid; valid: an integer >= 1"
+            )
+        drives: dict[tuple[str, int], str] = {}
+        sensors: dict[tuple[int, int], str] = {}
+        for name, cable in self.cables.items():
+            self._check_cable(name, cable)
+            owner = drives.setdefault((cable.bus, cable.esc), name)
+            if owner != name:
+                raise SpecError(
+                    f"hardware cable {name!r}: bus {cable.bus!r} ESC {cable.esc} is already the "
+                    f"drive of cable {owner!r}; valid: one cable per (bus, ESC id)"
+                )
+            owner = sensors.setdefault((cable.sensor_line, cable.sensor_unit), name)
+            if owner != name:
+                raise SpecError(
+                    f"hardware cable {name!r}: sensor line {cable.sensor_line} unit "
+                    f"{cable.sensor_unit} is already the sensor of cable {owner!r}; valid: one "
+                    "cable per (sensor_line, sensor_unit)"
+                )
+
+    def _check_cable(self, name: str, cable: CableHardware) -> None:
+        where = f"hardware cable {name!r}"
+        if cable.bus not in self.buses:
+            raise SpecError(
+                f"{where}: unknown bus {short_repr(cable.bus)}; valid: {', '.join(self.buses)}"
+            )
+        integers = (
+            ("esc", cable.esc, 1, MAX_ESCS_PER_BUS),
+            ("sensor_line", cable.sensor_line, 0, self.sensor_lines - 1),
+            ("sensor_unit", cable.sensor_unit, 1, MAX_UNIT_ID),
+        )
+        for key, value, low, high in integers:
+            if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+                raise SpecError(
+                    f"{where}: {key} = {short_repr(value)} is invalid; valid: an integer "
+                    f"{low}..{high}"
+                )
+        for key, number, unit in (("lead_mm", cable.lead_mm, "[mm]"), ("gear", cable.gear, "[-]")):
+            if not _is_number(number) or not (0 < number < math.inf):
+                raise SpecError(f"{where}: {key} = {number!r} is invalid; valid: {unit} > 0")
+
+    def on_bus(self, bus: str) -> dict[str, CableHardware]:
+        """The cables driven on ``bus``, in spec order."""
+        return {name: c for name, c in self.cables.items() if c.bus == bus}
+
+    def on_line(self, line: int) -> dict[str, CableHardware]:
+        """The cables whose sensors are on RS485 line ``line``, in spec order."""
+        return {name: c for name, c in self.cables.items() if c.sensor_line == line}
+
+
+@dataclass(frozen=True)
 class RobotSpec:
     """A parsed robot spec.
 
@@ -146,6 +275,7 @@ class RobotSpec:
         neutral: Rest configuration, or ``None`` for Pinocchio's neutral.
         euler_joints: Names of a (yaw, pitch, roll) joint triple whose middle
             joint must stay away from +-pi/2, or empty.
+        hardware: The ``[hardware]`` table, or ``None``.
         source: The spec file, when read from one.
         lines: 1-based line of each top-level key (``"neutral"``, ...) and of
             each cable's table (``"cables[0]"``, ...) in ``source``.
@@ -157,6 +287,7 @@ class RobotSpec:
     gravity: float = 9.81
     neutral: tuple[float, ...] | None = None
     euler_joints: tuple[str, ...] = ()
+    hardware: HardwareSpec | None = None
     source: Path | None = field(default=None, compare=False)
     lines: Mapping[str, int] = field(default_factory=dict, compare=False, repr=False)
 
@@ -281,6 +412,9 @@ def parse_spec(
     cables = _parse_cables(raw["cables"], defaults, lines, path)
     found.update({f"cables[{i}]": n for i, n in enumerate(lines.cable_headers)})
     _check_count(raw.get("num_cables"), len(cables), path, found.get("num_cables"))
+    hardware = None
+    if "hardware" in raw:
+        hardware = _parse_hardware(raw["hardware"], [c.name for c in cables], lines, path)
     return RobotSpec(
         name=name,
         urdf=urdf,
@@ -288,6 +422,7 @@ def parse_spec(
         gravity=gravity,
         neutral=neutral,
         euler_joints=tuple(euler),
+        hardware=hardware,
         source=path,
         lines=found,
     )
@@ -405,6 +540,79 @@ def _parse_cables(
         except SpecError as exc:
             raise SpecError(exc.message, path, line) from None
     return tuple(cables)
+
+
+def _parse_hardware(
+    raw: Any, cable_names: list[str], lines: _Lines, path: Path | None
+) -> HardwareSpec:
+    """The ``[hardware]`` table; every cable of the spec, and only those, must have an entry."""
+    header = lines.find(r"^\s*\[\s*hardware\s*\]")
+    table = lines.find(r"^\s*\[\s*hardware\.cables\s*\]") or header
+
+    def cable_line(name: str) -> int | None:
+        return lines.find(rf"^\s*{re.escape(name)}\s*=", table or 1) or table
+
+    if not isinstance(raw, Mapping):
+        raise SpecError("hardware must be a table ([hardware])", path, header)
+    unknown = [k for k in raw if k not in _HARDWARE_KEYS]
+    if unknown:
+        raise SpecError(
+            f"hardware: unknown key {unknown[0]!r}; valid: {', '.join(_HARDWARE_KEYS)}",
+            path,
+            lines.find(rf"^\s*{re.escape(unknown[0])}\s*=", header or 1) or header,
+        )
+    for key in ("buses", "cables"):
+        if key not in raw:
+            raise SpecError(f"hardware: missing required key {key!r}", path, header)
+    entries = raw["cables"]
+    if not isinstance(entries, Mapping):
+        raise SpecError(
+            "hardware.cables must be a table: cable = { bus = ..., esc = ..., ... }", path, table
+        )
+    missing = [name for name in cable_names if name not in entries]
+    if missing:
+        raise SpecError(
+            f"hardware.cables: no entry for cable {missing[0]!r}; valid: one entry for every "
+            f"cable ({', '.join(cable_names)})",
+            path,
+            table,
+        )
+    cables: dict[str, CableHardware] = {}
+    for name in cable_names:
+        entry = entries[name]
+        if not isinstance(entry, Mapping):
+            raise SpecError(
+                f"hardware cable {name!r} must be a table {{ bus = ..., esc = ... }}",
+                path,
+                cable_line(name),
+            )
+        bad = [k for k in entry if k not in _CABLE_HARDWARE_KEYS]
+        if bad or "bus" not in entry or "esc" not in entry:
+            what = f"unknown key {bad[0]!r}" if bad else "missing key 'bus' or 'esc'"
+            raise SpecError(
+                f"hardware cable {name!r}: {what}; valid: {', '.join(_CABLE_HARDWARE_KEYS)} "
+                "(bus and esc required)",
+                path,
+                cable_line(name),
+            )
+        cables[name] = CableHardware(**entry)
+    extra = [name for name in entries if name not in cable_names]
+    if extra:
+        raise SpecError(
+            f"hardware.cables: unknown cable {extra[0]!r}; valid: {', '.join(cable_names)}",
+            path,
+            cable_line(extra[0]),
+        )
+    settings = {k: raw[k] for k in ("bitrate", "sensor_lines", "sensor_baud") if k in raw}
+    try:
+        return HardwareSpec(buses=raw["buses"], cables=cables, **settings)
+    except SpecError as exc:
+        line = header
+        for name in cables:
+            if f"cable {name!r}" in exc.message:
+                line = cable_line(name)
+                break
+        raise SpecError(exc.message, path, line) from None
 
 
 def load_spec(path: str | Path, bundled_urdf_dir: Path | None = None) -> RobotSpec:

@@ -11,6 +11,10 @@ bus (no hardware needed). ``--interface socketcan --channel can0`` talks to
 real drives (the bus at 1 Mbit/s, set up with ``ip link``); the selftest
 then turns the motors briefly: leave the cables slack or the arm free.
 
+``hw selftest --json FILE`` runs the whole emulated rig instead (12 motors
+on 2 buses, 2 s at 500 Hz, then an e-stop) and writes its timing and budget
+statistics. ``hw replay FILE...`` decodes raw CAN logs of a rig run.
+
 ``hw budget`` prints the physical budget (:mod:`cablekit.hardware.budget`):
 each CAN bus' load, nominal and with worst-case bit stuffing, for the given
 drives per bus and command rates, and each RS485 line's per-sensor sample
@@ -30,6 +34,7 @@ import threading
 import time
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
+from pathlib import Path
 from typing import TYPE_CHECKING, NamedTuple
 
 from cablekit.commands import finite
@@ -41,7 +46,7 @@ if TYPE_CHECKING:
     from cablekit.hardware.emulator import C610Emulator
     from cablekit.hardware.motors import C610Group
 
-__all__ = ["Check", "Drives", "open_drives", "register", "selftest"]
+__all__ = ["Check", "Drives", "open_drives", "register", "rig_selftest", "selftest"]
 
 INTERFACES = ("virtual", "socketcan")
 DT = 1e-3  #: [s] the drives' feedback period
@@ -205,8 +210,60 @@ def _zero_check(drives: Drives) -> Check:
     return Check("zero on exit", passed, detail)
 
 
+def rig_selftest(robot: str = "arm8", duration: float = 2.0, rate_hz: float = 500.0) -> dict:
+    """Run the whole emulated rig of ``robot`` holding 5 N, then e-stop it; the statistics.
+
+    Keys: ``motors, buses, cycles, period_ms, period_p50_ms, period_jitter_p99_ms,
+    overruns, missed_feedback, estop_latency_ms, bus_load`` (bus -> nominal
+    fraction), ``sensor_rate_hz`` (cable -> samples per second), ``status``, ``fault``.
+    """
+    from cablekit.hardware import HoldTension, LoopRunner, Rig
+
+    with Rig.from_spec(robot, rate_hz=rate_hz) as rig:
+        for poller in rig.pollers:
+            poller.wait_ready(5.0)
+        before = {c: s.samples for c, s in rig.sensors.items()}
+        runner = LoopRunner(rig, HoldTension(5.0), rate_hz)
+        timer = threading.Timer(duration, runner.estop, ("selftest end",))
+        start = time.perf_counter()
+        timer.start()
+        result = runner.run(duration + 1.0)
+        elapsed = time.perf_counter() - start
+        timer.cancel()
+        rates = {c: (s.samples - before[c]) / elapsed for c, s in rig.sensors.items()}
+        return {
+            "motors": sum(len(g.esc_ids) for g in rig.groups.values()),
+            "buses": len(rig.groups),
+            "cycles": result.cycles,
+            "period_ms": 1e3 / rate_hz,
+            "period_p50_ms": result.period_p50 * 1e3,
+            "period_jitter_p99_ms": result.jitter_p99 * 1e3,
+            "overruns": result.overruns,
+            "missed_feedback": result.missed_feedback,
+            "estop_latency_ms": None
+            if result.estop_latency is None
+            else result.estop_latency * 1e3,
+            "bus_load": {bus: load.nominal for bus, load in rig.bus_loads.items()},
+            "bus_load_worst_case": {bus: load.worst_case for bus, load in rig.bus_loads.items()},
+            "sensor_rate_hz": rates,
+            "status": result.status.value,
+            "fault": result.fault,
+        }
+
+
 def _run_selftest(args: argparse.Namespace) -> int:
     finite(args.duration, "--duration", f"0 < s <= {MAX_SELFTEST:g} s", 0.0, MAX_SELFTEST)
+    if args.json is not None:
+        import json
+
+        report = rig_selftest(args.robot, args.duration if args.duration != 0.2 else 2.0)
+        args.json.write_text(json.dumps(report, indent=2) + "\n")
+        print(
+            f"rig selftest: {report['motors']} motors on {report['buses']} buses, "
+            f"{report['cycles']} cycles, p99 jitter {report['period_jitter_p99_ms']:.3f} ms, "
+            f"e-stop {report['estop_latency_ms']} ms, {report['status']} -> {args.json}"
+        )
+        return 0 if report["status"] == "estop" and report["missed_feedback"] == 0 else 1
     with open_drives(args.interface, args.channel, args.esc) as drives:
         checks = selftest(drives, args.current, args.duration)
     where = f"{args.interface}" + (f" {args.channel}" if args.channel else " (C610 emulator)")
@@ -307,6 +364,29 @@ def _run_budget(args: argparse.Namespace) -> int:
     return 1 if refused else 0
 
 
+def _run_replay(args: argparse.Namespace) -> int:
+    import csv
+    import sys
+
+    from cablekit.hardware.telemetry import raw_logs, replay
+    from cablekit.robots import load_robot
+
+    hardware = load_robot(args.robot).hardware
+    if hardware is None:
+        raise HardwareError(f"robot {args.robot!r} has no [hardware] table")
+    columns, table = replay(raw_logs(args.files), hardware)
+    out = args.out.open("w", newline="") if args.out else sys.stdout
+    try:
+        writer = csv.writer(out)
+        writer.writerow(columns)
+        for row in table:
+            writer.writerow([int(row[0]), *(repr(float(v)) for v in row[1:])])
+    finally:
+        if args.out:
+            out.close()
+    return 0
+
+
 def _positive_int(text: str) -> int:
     value = int(text)
     if value < 1:
@@ -366,7 +446,27 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         default=0.2,
         help=f"how long it is applied [s] (default 0.2, at most {MAX_SELFTEST:g})",
     )
+    test.add_argument(
+        "--json",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="run the whole emulated rig of --robot (12 motors, 2 buses, 2 s at 500 Hz) "
+        "and write its statistics to FILE",
+    )
+    test.add_argument("--robot", default="arm8", help="robot of --json (default arm8)")
     test.set_defaults(run=_run_selftest)
+    rep = sub.add_parser(
+        "replay",
+        help="decode raw CAN logs (raw-<bus>.blf/.asc) back to the decoded columns",
+        description="Decode the raw CAN logs a rig run wrote (files raw-<bus>.blf or .asc, "
+        "or their folder) into the CAN columns of decoded.csv: per cable travel [m], speed "
+        "[m/s], current [A], command [A], one row per cycle.",
+    )
+    rep.add_argument("files", nargs="+", type=Path, metavar="FILE")
+    rep.add_argument("--robot", default="arm8", help="robot whose [hardware] maps the ESCs")
+    rep.add_argument("--out", type=Path, default=None, help="CSV to write (default stdout)")
+    rep.set_defaults(run=_run_replay)
     mon = sub.add_parser(
         "monitor",
         help="print decoded feedback (angle, rpm, current, travel); sends nothing",

@@ -435,7 +435,7 @@ def test_kill_9_keeps_every_flushed_row_and_all_but_max_delay(tmp_path: Path) ->
             time.sleep(1e-3)
         """
     )
-    process = subprocess.Popen([sys.executable, "-c", child], cwd=Path(__file__).parents[2])
+    process = subprocess.Popen([sys.executable, "-c", child], cwd=tmp_path)
     try:
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline:
@@ -485,7 +485,7 @@ def test_loop_log_columns_parse_after_kill(tmp_path: Path) -> None:
             os.kill(os.getpid(), 9)
         """
     )
-    done = subprocess.run([sys.executable, "-c", script], cwd=Path(__file__).parents[2], timeout=60)
+    done = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, timeout=60)
     assert done.returncode == -signal.SIGKILL
     with log.open(newline="") as fh:
         rows = list(csv.DictReader(fh))

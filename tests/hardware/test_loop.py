@@ -209,7 +209,7 @@ def test_killed_process_keeps_every_finished_block(tmp_path: Path) -> None:
             os._exit(3)  # no cleanup at all: the unfinished block is lost
         """
     )
-    done = subprocess.run([sys.executable, "-c", script], cwd=Path(__file__).parents[2], timeout=60)
+    done = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, timeout=60)
     assert done.returncode == 3
     rows = _rows(log)
     assert len(rows) == 256  # 4 full blocks of 64; the last 44 rows were in the buffer

@@ -1,0 +1,359 @@
+"""The fixed-rate loop runner of a :class:`~cablekit.hardware.Rig`: timing, watchdog, e-stop.
+
+:class:`LoopRunner` calls a controller ``(t, measurements) -> currents`` at
+``rate_hz`` (500 Hz default, up to 1 kHz). Each cycle: wait for the cycle's
+start (sleep until ``spin`` before it, then spin on ``time.perf_counter``),
+step the emulated drives, read every drive and sensor, check the limits,
+call the controller, send the currents, log the sample.
+
+Watchdog: any :class:`~cablekit.HardwareError` in a cycle -- feedback older
+than three periods, a sensor sample older than its line's budget allows or
+its failed read (timeout, CRC), a CAN error frame or bus-off, an unknown or
+malformed frame, a NaN command, a tension or travel limit -- sends zero
+current to every drive in the same cycle, latches the fault
+(:attr:`RunResult.fault`, with the cables it names) and logs it through
+:mod:`logging` (logger ``cablekit.hardware``). Any other exception zeroes
+the drives and is re-raised.
+
+E-stop: :meth:`LoopRunner.estop` from any thread sends the zeros itself
+(under the lock the loop sends with, so no later command can follow them);
+SIGINT and SIGTERM (when run from the main thread) request it and the
+loop, woken from its sleep, sends them. The latency is measured from the
+request to the last zero-current frame sent on every bus.
+
+While running, BLAS is pinned to one thread (threadpoolctl) and the
+interpreter's thread switch interval is shortened to a twentieth of the
+period (the sensor threads give up the GIL in time); both are restored.
+"""
+
+from __future__ import annotations
+
+import enum
+import gc
+import logging
+import math
+import signal
+import sys
+import threading
+import time
+from collections.abc import Callable
+from typing import NamedTuple, Protocol
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from cablekit.errors import HardwareError
+from cablekit.hardware.rig import Measurements, Rig
+from cablekit.hardware.telemetry import Telemetry
+
+__all__ = [
+    "Controller",
+    "HoldPosition",
+    "HoldTension",
+    "LoopRunner",
+    "RunResult",
+    "RunStatus",
+]
+
+logger = logging.getLogger("cablekit.hardware")
+
+MAX_RATE = 1000.0  #: [Hz] highest loop rate
+SPIN = 5e-4  #: [s] the last part of each wait is spent spinning on perf_counter (wake-up latency)
+
+
+class Controller(Protocol):
+    """What the runner calls each cycle: time [s] and the rig's measurements -> currents [A]."""
+
+    def __call__(self, t: float, measurements: Measurements) -> ArrayLike:
+        """One current per cable [A], in the rig's cable order."""
+        ...
+
+
+class HoldPosition:
+    """PD hold of every nut at ``target`` travel: ``i = kp (target - x) - kd v``.
+
+    Args:
+        target: Travel to hold [m] (scalar or one per cable); 0 holds home.
+        kp: Position gain [A/m].
+        kd: Velocity gain [A s/m].
+    """
+
+    def __init__(self, target: ArrayLike = 0.0, kp: float = 6.2e5, kd: float = 6.1e3) -> None:
+        self.target = np.asarray(target, dtype=float)
+        self.kp, self.kd = float(kp), float(kd)
+
+    def __call__(self, t: float, measurements: Measurements) -> NDArray[np.float64]:
+        """Currents [A]."""
+        return self.kp * (self.target - measurements.travel) - self.kd * measurements.speed
+
+
+class HoldTension:
+    """Proportional hold of every cable at ``f_ref``: ``i = gain (f_ref - f) - kd v``.
+
+    Args:
+        f_ref: Tension to hold [N] (scalar or one per cable).
+        gain: Current per newton of error [A/N].
+        kd: Velocity damping [A s/m].
+    """
+
+    def __init__(self, f_ref: ArrayLike = 5.0, gain: float = 0.2, kd: float = 0.0) -> None:
+        self.f_ref = np.asarray(f_ref, dtype=float)
+        self.gain, self.kd = float(gain), float(kd)
+
+    def __call__(self, t: float, measurements: Measurements) -> NDArray[np.float64]:
+        """Currents [A]."""
+        return self.gain * (self.f_ref - measurements.tension) - self.kd * measurements.speed
+
+
+class RunStatus(enum.Enum):
+    """How a run ended."""
+
+    DONE = "done"  #: the duration ran out
+    FAULT = "fault"  #: the watchdog latched a fault; every drive was zeroed
+    ESTOP = "estop"  #: an e-stop (API, SIGINT, SIGTERM); every drive was zeroed
+
+
+class RunResult(NamedTuple):
+    """Statistics of one :meth:`LoopRunner.run`.
+
+    Attributes:
+        status: How it ended.
+        cycles: Cycles run [-].
+        rate_hz: The nominal rate [Hz].
+        periods: Every measured period (start to start) [s].
+        period_p50: Median period [s].
+        period_p99: 99th percentile of the period [s].
+        period_max: Longest period [s].
+        jitter_p99: 99th percentile of ``|period - 1 / rate_hz|`` [s].
+        overruns: Cycles that started a period or more late [-].
+        missed_feedback: Drive samples without a new feedback frame [-].
+        fault: The latched fault's message, or ``None``.
+        fault_cables: The cables the fault names.
+        estop_latency: From the e-stop request to the last zero-current frame
+            on every bus [s] (``None`` without an e-stop).
+        zero_latency: From the fault's detection to the last zero-current
+            frame on every bus [s] (``None`` without a fault).
+    """
+
+    status: RunStatus
+    cycles: int
+    rate_hz: float
+    periods: NDArray[np.float64]
+    period_p50: float
+    period_p99: float
+    period_max: float
+    jitter_p99: float
+    overruns: int
+    missed_feedback: int
+    fault: str | None
+    fault_cables: tuple[str, ...]
+    estop_latency: float | None
+    zero_latency: float | None
+
+
+class LoopRunner:
+    """Run ``controller`` on ``rig`` at ``rate_hz``.
+
+    Args:
+        rig: An open rig.
+        controller: ``(t [s], measurements) -> currents [A]`` (see :class:`Controller`).
+        rate_hz: Loop rate [Hz], 0 < rate <= 1000, at most ``rig.rate_hz``
+            (the rate its buses were checked for).
+        telemetry: Where decoded samples (and the raw CAN traffic) go, or ``None``.
+        home: Home every drive at the first cycle.
+        handle_signals: Turn SIGINT/SIGTERM into an e-stop while running (main thread only).
+        disable_gc: Keep Python's cyclic garbage collector off while running
+            (its full collections take milliseconds; reference counting still
+            frees almost everything); it is re-enabled after the run.
+
+    Raises:
+        HardwareError: A rate out of range.
+    """
+
+    def __init__(
+        self,
+        rig: Rig,
+        controller: Controller | Callable[[float, Measurements], ArrayLike],
+        rate_hz: float = 500.0,
+        *,
+        telemetry: Telemetry | None = None,
+        home: bool = True,
+        handle_signals: bool = True,
+        disable_gc: bool = True,
+    ) -> None:
+        if not (math.isfinite(rate_hz) and 0 < rate_hz <= MAX_RATE):
+            raise HardwareError(
+                f"loop rate_hz = {rate_hz!r}; valid: 0 < rate_hz <= {MAX_RATE:g} Hz"
+            )
+        if rate_hz > rig.rate_hz * (1 + 1e-9):
+            raise HardwareError(
+                f"loop rate_hz = {rate_hz:g} Hz but the rig's buses were checked for "
+                f"{rig.rate_hz:g} Hz; valid: <= {rig.rate_hz:g} Hz (Rig.from_spec(rate_hz=...))"
+            )
+        self.rig = rig
+        self.controller = controller
+        self.rate_hz = float(rate_hz)
+        self.period = 1.0 / self.rate_hz
+        self.telemetry = telemetry
+        self.home = home
+        self.handle_signals = handle_signals
+        self.disable_gc = disable_gc
+        self._lock = threading.RLock()
+        self._wake = threading.Event()
+        self._estop_at: float | None = None
+        self._estop_reason = ""
+        self._zeroed_at: float | None = None
+        self._loop_thread: threading.Thread | None = None
+
+    def estop(self, reason: str = "API") -> None:
+        """Zero every drive now and end the run (safe from any thread; idempotent)."""
+        if self._estop_at is None:
+            self._estop_at = time.perf_counter()
+            self._estop_reason = reason
+        self._wake.set()
+        if threading.current_thread() is self._loop_thread:
+            return  # the loop sends the zeros when the controller returns
+        with self._lock:
+            self._zero()
+
+    def _zero(self) -> None:
+        """Zero on every bus; the time of the first complete zero after an e-stop request."""
+        try:
+            self.rig.stop()
+        finally:
+            if self._estop_at is not None and self._zeroed_at is None:
+                self._zeroed_at = time.perf_counter()
+
+    def _on_signal(self, signum: int, frame: object) -> None:
+        if self._estop_at is None:
+            self._estop_at = time.perf_counter()
+            self._estop_reason = signal.Signals(signum).name
+        self._wake.set()
+
+    def run(self, duration: float) -> RunResult:
+        """Run for ``duration`` [s] (or until a fault or an e-stop); every drive ends at zero.
+
+        Raises:
+            HardwareError: ``duration`` not finite and > 0.
+        """
+        if not (math.isfinite(duration) and duration > 0):
+            raise HardwareError(f"run duration = {duration!r} s; valid: finite and > 0")
+        from threadpoolctl import threadpool_limits  # type: ignore[import-untyped]
+
+        main = threading.current_thread() is threading.main_thread()
+        previous: dict[signal.Signals, object] = {}
+        if self.handle_signals and main:
+            for sig in (signal.Signals.SIGINT, signal.Signals.SIGTERM):
+                previous[sig] = signal.signal(sig, self._on_signal)
+        interval = sys.getswitchinterval()
+        sys.setswitchinterval(min(interval, self.period / 20))
+        gc.freeze()  # the long-lived objects out of the collector's way: short collections
+        gc_enabled = gc.isenabled()
+        if self.disable_gc:
+            gc.disable()
+        self._loop_thread = threading.current_thread()
+        try:
+            with threadpool_limits(limits=1, user_api="blas"):
+                return self._run(int(math.ceil(duration * self.rate_hz)))
+        finally:
+            if gc_enabled:
+                gc.enable()
+            gc.unfreeze()
+            sys.setswitchinterval(interval)
+            for sig, handler in previous.items():
+                signal.signal(sig, handler)  # type: ignore[arg-type]
+            self._loop_thread = None
+
+    def _wait(self, deadline: float) -> None:
+        remaining = deadline - time.perf_counter()
+        if remaining > SPIN:
+            self._wake.wait(remaining - SPIN)
+        while time.perf_counter() < deadline and self._estop_at is None:
+            pass
+
+    def _run(self, cycles: int) -> RunResult:
+        rig, period = self.rig, self.period
+        starts = np.empty(cycles)
+        missed = overruns = done = 0
+        fault: HardwareError | None = None
+        zero_latency: float | None = None
+        status = RunStatus.DONE
+        start = time.perf_counter()
+        deadline = start
+        try:
+            for k in range(cycles):
+                self._wait(deadline)
+                now = time.perf_counter()
+                if self._estop_at is not None:
+                    status = RunStatus.ESTOP
+                    break
+                starts[k] = now
+                done = k + 1
+                if now - deadline >= period:
+                    overruns += 1
+                    deadline = now
+                deadline += period
+                try:
+                    rig.tick(period)
+                    measurements = rig.read()
+                    if k == 0 and self.home:
+                        rig.home()
+                        measurements = measurements._replace(
+                            travel=np.zeros_like(measurements.travel)
+                        )
+                    missed += measurements.missed if k else 0
+                    rig.check(measurements)
+                    currents = self.controller(now - start, measurements)
+                    with self._lock:
+                        if self._estop_at is not None:
+                            status = RunStatus.ESTOP
+                            break
+                        sent = rig.send(currents)
+                except HardwareError as exc:
+                    detected = time.perf_counter()
+                    fault = exc
+                    with self._lock:
+                        self._zero()
+                    zero_latency = time.perf_counter() - detected
+                    status = RunStatus.FAULT
+                    break
+                if self.telemetry is not None:
+                    self.telemetry.write(k, now - start, measurements, sent)
+        except BaseException:
+            with self._lock:
+                self._zero()
+            raise
+        with self._lock:
+            self._zero()
+        if status is RunStatus.ESTOP:
+            logger.warning("e-stop (%s): zero current on every drive", self._estop_reason)
+        cables: tuple[str, ...] = ()
+        if fault is not None:
+            cables = tuple(getattr(fault, "cables", ()))
+            logger.error("fault, zero current on every drive: %s", fault)
+        if self.telemetry is not None:
+            self.telemetry.flush()
+        periods = np.diff(starts[:done]) if done > 1 else np.zeros(0)
+        latency = None
+        if self._estop_at is not None and self._zeroed_at is not None:
+            latency = self._zeroed_at - self._estop_at
+        stats = (
+            (float(np.median(periods)), float(np.percentile(periods, 99)), float(periods.max()))
+            if periods.size
+            else (math.nan, math.nan, math.nan)
+        )
+        jitter = float(np.percentile(np.abs(periods - period), 99)) if periods.size else math.nan
+        return RunResult(
+            status,
+            done,
+            self.rate_hz,
+            periods,
+            *stats,
+            jitter,
+            overruns,
+            missed,
+            None if fault is None else str(fault),
+            cables,
+            latency,
+            zero_latency,
+        )

@@ -1,0 +1,225 @@
+"""Telemetry of a rig run that loses nothing: decoded CSV, raw CAN logs, and their replay.
+
+:class:`Telemetry` writes ``decoded.csv`` through :class:`~cablekit.hardware.CsvLog`
+(one row per cycle, handed to the OS at least every ``max_delay`` = 0.5 s,
+so a ``kill -9`` loses at most that) and each bus' raw traffic, every frame
+received and sent, through python-can's own ``can.Logger`` (BLF or ASC).
+
+:func:`replay` decodes raw logs back into the CAN columns of
+``decoded.csv`` (travel, speed, reported current, command) the way the rig
+does: every feedback frame feeds its ESC's multi-turn encoder in order, a
+row is the state when a complete set of command frames is sent after new
+feedback, and travel is homed at the first row (the runner homes at its
+first cycle). Commands come back quantised to the C610's 1 mA.
+"""
+
+from __future__ import annotations
+
+import struct
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import NDArray
+
+from cablekit.errors import FrameDecodeError, HardwareError
+from cablekit.hardware.c610 import MAX_ESCS, MultiTurnEncoder, command_id, decode_feedback
+
+if TYPE_CHECKING:
+    import can
+
+    from cablekit.hardware.rig import Measurements, Rig
+    from cablekit.robots.spec import HardwareSpec
+
+__all__ = ["CAN_QUANTITIES", "QUANTITIES", "Telemetry", "decoded_columns", "raw_logs", "replay"]
+
+
+class Telemetry:
+    """Decoded samples to CSV (flushed at least every 0.5 s) and each bus' raw CAN traffic.
+
+    Files in ``directory``: ``decoded.csv`` (:data:`decoded_columns`) and
+    ``raw-<bus>.<raw_format>`` written by python-can's ``can.Logger`` (every
+    frame received and sent on that bus). :func:`replay` decodes the raw logs
+    back into the CAN columns of ``decoded.csv``.
+
+    Args:
+        rig: The rig whose buses are recorded (attached at once: open the
+            telemetry before the run, after the rig).
+        directory: Folder to write (created).
+        raw_format: ``"blf"`` or ``"asc"``.
+        max_delay: Longest a decoded row waits for its flush [s].
+    """
+
+    def __init__(
+        self, rig: Rig, directory: str | Path, raw_format: str = "blf", max_delay: float = 0.5
+    ) -> None:
+        import can
+
+        from cablekit.hardware.log import CsvLog
+
+        if raw_format not in ("blf", "asc"):
+            raise HardwareError(f"raw_format {raw_format!r}; valid: blf, asc")
+        self.directory = Path(directory)
+        self.rig = rig
+        self.columns = decoded_columns(rig.cables)
+        self.log = CsvLog(
+            self.directory / "decoded.csv", self.columns, flush_every=10**9, max_delay=max_delay
+        )
+        self.raw: dict[str, Path] = {}
+        self._loggers: list[can.Listener] = []
+        for bus, group in rig.groups.items():
+            path = self.directory / f"raw-{bus}.{raw_format}"
+            writer = can.Logger(str(path))
+            self.raw[bus] = path
+            self._loggers.append(writer)
+            group.recorder = writer
+
+    def write(self, cycle: int, t: float, m: Measurements, sent: NDArray[np.float64]) -> None:
+        """One decoded row."""
+        row: list[object] = [cycle, t]
+        for k in range(len(self.rig.cables)):
+            row += [m.travel[k], m.speed[k], m.current[k], sent[k], m.tension[k]]
+        self.log.write(row)
+
+    def flush(self) -> None:
+        """Hand the decoded rows to the OS."""
+        self.log.flush()
+
+    def close(self) -> None:
+        """Detach from the buses, flush and close every file (idempotent)."""
+        for group in self.rig.groups.values():
+            group.recorder = None
+        for writer in self._loggers:
+            writer.stop()
+        self._loggers.clear()
+        self.log.close()
+
+    def __enter__(self) -> Telemetry:
+        return self
+
+    def __exit__(self, *exc_info: object) -> None:
+        self.close()
+
+
+#: Per-cable quantities of the decoded log, in column order (``travel`` ... ``tension``).
+QUANTITIES = ("travel", "speed", "current", "command", "tension")
+#: Those a raw CAN log holds (tension comes over RS485, not CAN).
+CAN_QUANTITIES = ("travel", "speed", "current", "command")
+
+
+def decoded_columns(cables: list[str], quantities: tuple[str, ...] = QUANTITIES) -> list[str]:
+    """``cycle, t, <cable>_travel [m], <cable>_speed [m/s], <cable>_current [A], ...``."""
+    return ["cycle", "t"] + [f"{c}_{q}" for c in cables for q in quantities]
+
+
+def replay(
+    raw: Mapping[str, str | Path], hardware: HardwareSpec
+) -> tuple[list[str], NDArray[np.float64]]:
+    """Decode raw CAN logs (bus name -> file) into the CAN columns of the decoded log.
+
+    Returns:
+        The columns (``cycle``, then ``<cable>_<q>`` for q in :data:`CAN_QUANTITIES`,
+        cables of the given buses in spec order) and one row per cycle.
+
+    Raises:
+        HardwareError: An unknown bus, an unreadable file, or buses with
+            different numbers of cycles.
+    """
+    import can
+
+    per_bus: dict[str, NDArray[np.float64]] = {}
+    for bus, path in raw.items():
+        cables = hardware.on_bus(bus)
+        if bus not in hardware.buses or not cables:
+            raise HardwareError(
+                f"raw log {path}: bus {bus!r} has no drives; valid: {', '.join(hardware.buses)}"
+            )
+        escs = {h.esc: name for name, h in cables.items()}
+        encoders = {h.esc: MultiTurnEncoder(h.gear, h.lead_mm * 1e-3) for h in cables.values()}
+        scale = {h.esc: h.lead_mm * 1e-3 / (60.0 * h.gear) for h in cables.values()}
+        frames = {command_id(esc) for esc in escs}
+        rpm = dict.fromkeys(escs, 0)
+        current = dict.fromkeys(escs, 0.0)
+        command = dict.fromkeys(escs, 0.0)
+        seen: set[int] = set()
+        fresh, homed = False, False
+        rows: list[list[float]] = []
+        try:
+            reader = can.LogReader(str(path))
+            messages = list(reader)
+        except (OSError, ValueError, struct.error) as exc:
+            raise HardwareError(f"cannot read the raw log {path}: {exc}") from None
+        for message in messages:
+            if message.is_error_frame or message.is_extended_id or message.is_remote_frame:
+                continue
+            ident = message.arbitration_id
+            if message.is_rx and 1 <= ident - 0x200 <= MAX_ESCS and ident - 0x200 in escs:
+                try:
+                    fb = decode_feedback(message.data, ident)
+                except FrameDecodeError:
+                    continue
+                esc = ident - 0x200
+                encoders[esc].update(fb.angle)
+                rpm[esc], current[esc] = fb.rpm, fb.current
+                fresh = True
+            elif not message.is_rx and ident in frames and len(message.data) == 8:
+                base = 1 if ident == 0x200 else 5
+                for slot, counts in enumerate(struct.unpack(">4h", bytes(message.data))):
+                    if base + slot in command:
+                        command[base + slot] = counts / 1000.0
+                seen.add(ident)
+                if seen == frames:
+                    seen = set()
+                    if fresh:
+                        if not homed:
+                            for encoder in encoders.values():
+                                encoder.home()
+                            homed = True
+                        row: list[float] = []
+                        for esc in escs:
+                            row += [
+                                encoders[esc].travel,
+                                rpm[esc] * scale[esc],
+                                current[esc],
+                                command[esc],
+                            ]
+                        rows.append(row)
+                    fresh = False
+        order = sorted(escs, key=lambda e: list(hardware.cables).index(escs[e]))
+        if order != list(escs):
+            raise HardwareError("internal: ESC order")  # pragma: no cover
+        per_bus[bus] = np.array(rows, dtype=float).reshape(len(rows), 4 * len(escs))
+    counts = {bus: len(rows) for bus, rows in per_bus.items()}
+    if len(set(counts.values())) > 1:
+        raise HardwareError(f"the raw logs hold different numbers of cycles {counts}; valid: equal")
+    buses = [b for b in hardware.buses if b in per_bus]
+    names = [name for name, h in hardware.cables.items() if h.bus in per_bus]
+    columns = ["cycle"] + [f"{c}_{q}" for c in names for q in CAN_QUANTITIES]
+    n = next(iter(counts.values()), 0)
+    blocks = {bus: per_bus[bus] for bus in buses}
+    # reorder the per-bus blocks into spec cable order
+    by_cable: dict[str, NDArray[np.float64]] = {}
+    for bus in buses:
+        for j, name in enumerate(hardware.on_bus(bus)):
+            by_cable[name] = blocks[bus][:, 4 * j : 4 * j + 4]
+    table = np.column_stack([np.arange(n, dtype=float)] + [by_cable[c] for c in names])
+    return columns, table.reshape(n, len(columns))
+
+
+def raw_logs(paths: Sequence[str | Path]) -> dict[str, Path]:
+    """Bus name -> file for raw logs named ``raw-<bus>.<blf|asc>`` (folders: the logs in them)."""
+    found: dict[str, Path] = {}
+    for given in map(Path, paths):
+        files = sorted(given.glob("raw-*.*")) if given.is_dir() else [given]
+        for file in files:
+            stem = file.stem
+            if not stem.startswith("raw-") or file.suffix not in (".blf", ".asc"):
+                raise HardwareError(
+                    f"raw log {file}: valid: a file named raw-<bus>.blf or raw-<bus>.asc "
+                    "(as Telemetry writes them) or a folder of them"
+                )
+            found[stem[4:]] = file
+    if not found:
+        raise HardwareError(f"no raw logs in {', '.join(map(str, paths))}; valid: raw-<bus>.blf")
+    return found

@@ -2,4 +2,5 @@
 
 from cablekit.cli import main
 
-raise SystemExit(main())
+if __name__ == "__main__":  # not when a tool imports the module (documentation builders)
+    raise SystemExit(main())

@@ -81,7 +81,7 @@ class Stiffness(NamedTuple):
         joint: Joint stiffness K_theta ``(nv, nv)`` [N m/rad].
         compliance: Tool compliance C = J_p K_theta^-1 J_p^T ``(6, 6)``, linear
             rows first, world-aligned axes at the tool origin [m/N, rad/(N m)].
-        k_z: Vertical stiffness 1/C[2, 2] [N/m] (inf where the tool cannot move
+        k_z: Vertical stiffness 1 / C[2, 2], in N/m (inf where the tool cannot move
             vertically).
         translational: K_t = inv(C[:3, :3]) ``(3, 3)`` [N/m], or None where the
             tool cannot translate in some direction.

@@ -215,7 +215,7 @@ class Elastic(Straight):
         return self.ea + self.ea_per_tension * np.asarray(tension, dtype=float)
 
     def strain(self, tension: ArrayLike) -> FloatArray:
-        """Logarithmic strain ln(L/L0) of the run at ``tension`` ``(..., m)`` [N] [-]."""
+        """Logarithmic strain ln(L/L0) [-] of the run at ``tension`` ``(..., m)`` [N]."""
         t = np.asarray(tension, dtype=float)
         c, ea = self.ea_per_tension, self.ea
         safe_c = np.where(c > 0, c, 1.0)

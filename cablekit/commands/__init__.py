@@ -19,6 +19,7 @@ COMMANDS = (
     "cablekit.commands.view",
     "cablekit.commands.plan",
     "cablekit.commands.hw",
+    "cablekit.commands.workspace",
 )
 
 

@@ -1,0 +1,214 @@
+"""Benchmark of the workspace conditions and of ``cablekit workspace`` on Dask, one table.
+
+Workloads (issue 14 targets, 2 cores, medians after a warm-up):
+
+1. Verdicts on 10 000 random poses of cogiro8 and of cdpr6 (gravity plus a
+   small wrench box / two wrenches; poses as in ``tests/control/test_workspace.py``)
+   against the competent per-pose baseline: scipy ``linprog`` (HiGHS), one
+   feasibility LP per required wrench. Accuracy: the number of verdicts that differ.
+2. The capacity margin of 200 cogiro8 poses against vertex enumeration of
+   the zonotope (scipy ``ConvexHull`` of its 2^8 vertices in 6-D, per pose).
+   Accuracy: the largest difference relative to t_max.
+3. Scale: ``cablekit workspace cogiro8`` straight, a 962 780-pose position
+   grid (step 0.087 m), embedded LocalCluster with 1 and with 2 workers,
+   each in a subprocess; wall time, speed-up, peak RSS of every process of
+   the run (sampled with psutil every 0.1 s). ``--big`` adds the
+   9.96e6-pose grid (step 0.04 m) with 2 workers.
+
+The script always exits 0 (benchmarks report, they do not fail CI); the
+last line counts the targets met.
+
+Run: ``python benchmarks/bench_workspace.py [--quick] [--big]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import shutil
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import psutil
+
+import cablekit
+from cablekit.control import workspace
+from cablekit.control.workspace import WrenchSet
+
+HERE = Path(__file__).resolve().parent
+CABLEKIT = Path(sys.executable).parent / "cablekit"
+REGIONS = {
+    "cogiro8": ((-7.0, -5.0, 0.5), (7.0, 5.0, 5.0), 0.2),
+    "cdpr6": ((-150.0, -150.0, 50.0), (150.0, 150.0, 200.0), 0.1),
+}
+REQUIRED = {
+    "cogiro8": WrenchSet.box([-20, -20, 0, 0, 0, 0], [20, 20, 0, 0, 0, 0]),
+    "cdpr6": WrenchSet.points([[0, 0, 0, 0, 0, 0], [500, 0, -300, 0, 0, 0]]),
+}
+
+
+def random_poses(robot: cablekit.CableRobot, n: int, seed: int) -> np.ndarray:
+    lo, hi, tilt = REGIONS[robot.name]
+    rng = np.random.default_rng(seed)
+    q = np.tile(robot.neutral(), (n, 1))
+    q[:, :3] = rng.uniform(lo, hi, (n, 3))
+    q[:, 3:] += rng.uniform(-tilt, tilt, (n, 3))
+    return q
+
+
+def cable_wrenches(robot: cablekit.CableRobot, q: np.ndarray, vertices: np.ndarray):
+    J = robot.platform_geometry(q).jacobian
+    g = robot.generalized_gravity(q)
+    wg = np.linalg.solve(J.transpose(0, 2, 1), g[..., None])[..., 0]
+    return robot.wrench_matrix(q), wg[:, :, None] - vertices.T[None]
+
+
+def lp_verdicts(W, need, lo, hi) -> np.ndarray:
+    from scipy.optimize import linprog
+
+    out = np.empty(len(W), dtype=bool)
+    bounds = list(zip(lo, hi))
+    for k in range(len(W)):
+        ok = True
+        for c in need[k].T:
+            if linprog(np.zeros(W.shape[2]), A_eq=W[k], b_eq=c, bounds=bounds).status != 0:
+                ok = False
+                break
+        out[k] = ok
+    return out
+
+
+def bench_verdicts(n: int) -> list[tuple[str, float, float, str, bool]]:
+    rows = []
+    for name in ("cogiro8", "cdpr6"):
+        robot = cablekit.load_robot(name)
+        q = random_poses(robot, n, seed=21)
+        required = REQUIRED[name]
+        workspace.evaluate(robot, q[:100], required=required)
+        t0 = time.perf_counter()
+        res = workspace.evaluate(robot, q, required=required)
+        ours = (time.perf_counter() - t0) / n
+        W, need = cable_wrenches(robot, q, required.vertices)
+        lo, hi = robot.tension_bounds
+        t0 = time.perf_counter()
+        ref = lp_verdicts(W, need, lo, hi)
+        base = (time.perf_counter() - t0) / n
+        differ = int((ref != res.feasible).sum())
+        acc = f"{differ} of {n} verdicts differ ({100 * ref.mean():.0f} % feasible)"
+        rows.append((f"{name} verdicts, {n} poses", ours, base, acc, differ == 0))
+    return rows
+
+
+def bench_margin(n: int) -> tuple[str, float, float, str, bool]:
+    from scipy.spatial import ConvexHull
+
+    robot = cablekit.load_robot("cogiro8")
+    q = random_poses(robot, n, seed=22)
+    required = WrenchSet.box([-30, 0, -30, 0, 0, 0], [30, 0, 30, 0, 0, 0])
+    t0 = time.perf_counter()
+    res = workspace.evaluate(robot, q, required=required)
+    ours = (time.perf_counter() - t0) / n
+    W, need = cable_wrenches(robot, q, required.vertices)
+    lo, hi = robot.tension_bounds
+    corners = np.array(list(itertools.product(*zip(lo, hi))))
+    ref = np.empty(n)
+    t0 = time.perf_counter()
+    for k in range(n):
+        eq = ConvexHull(corners @ W[k].T).equations
+        ref[k] = np.min(-eq[:, -1] - (eq[:, :-1] @ need[k]).max(axis=1))
+    base = (time.perf_counter() - t0) / n
+    err = float(np.max(np.abs(res.margin - ref)) / hi.max())
+    acc = f"max |margin - hull| / t_max = {err:.1e}"
+    return (f"cogiro8 margin, {n} poses", ours, base, acc, err <= 1e-6)
+
+
+def run_grid(step: float, workers: int, out: Path) -> dict[str, float]:
+    """One ``cablekit workspace`` run in a subprocess; wall time and peak RSS per process."""
+    shutil.rmtree(out, ignore_errors=True)
+    cmd = [str(CABLEKIT), "workspace", "cogiro8", "--box", "-7", "7", "-5", "5", "0.5", "5",
+           "--step", str(step), "--workers", str(workers), "--out", str(out)]  # fmt: skip
+    peaks: dict[int, tuple[str, int]] = {}
+    t0 = time.perf_counter()
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    stop = threading.Event()
+
+    def sample() -> None:
+        root = psutil.Process(proc.pid)
+        while not stop.is_set():
+            try:
+                for p in [root, *root.children(recursive=True)]:
+                    rss = p.memory_info().rss
+                    old = peaks.get(p.pid, ("", 0))[1]
+                    role = "client" if p.pid == proc.pid else " ".join(p.cmdline()[-3:])[:40]
+                    peaks[p.pid] = (role, max(old, rss))
+            except (psutil.NoSuchProcess, psutil.AccessDenied):
+                pass
+            time.sleep(0.1)
+
+    thread = threading.Thread(target=sample, daemon=True)
+    thread.start()
+    out_text, _ = proc.communicate()
+    wall = time.perf_counter() - t0
+    stop.set()
+    thread.join()
+    summary = json.loads((out / "workspace_summary.json").read_text())
+    client = max((v for r, v in peaks.values() if r == "client"), default=0)
+    others = max((v for r, v in peaks.values() if r != "client"), default=0)
+    return {
+        "wall": wall,
+        "compute": summary["seconds"],
+        "poses": summary["poses"],
+        "client_mb": client / 1e6,
+        "worker_mb": others / 1e6,
+        "fraction": summary["fraction_feasible"],
+    }
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="1000 LP poses, 50 hull poses")
+    parser.add_argument("--big", action="store_true", help="also the 1e7-pose grid")
+    args = parser.parse_args()
+    rows = bench_verdicts(1000 if args.quick else 10_000)
+    rows.append(bench_margin(50 if args.quick else 200))
+    print(f"{'workload':34} {'ours':>12} {'baseline':>12} {'ratio':>8}  accuracy")
+    met = total = 0
+    for label, ours, base, acc, ok in rows:
+        print(f"{label:34} {ours * 1e6:9.1f} us {base * 1e6:9.1f} us {base / ours:7.0f}x  {acc}")
+        met, total = met + ok, total + 1
+    tmp = Path(tempfile.mkdtemp(prefix="bench_workspace_"))
+    try:
+        grids = [(0.087, 1), (0.087, 2)] + ([(0.04, 2)] if args.big else [])
+        results = {}
+        print(f"\n{'grid run (cogiro8 straight)':34} {'poses':>9} {'wall':>8} {'compute':>8} "
+              f"{'poses/s':>9} {'client':>8} {'worker':>8}")  # fmt: skip
+        for step, workers in grids:
+            r = run_grid(step, workers, tmp / f"s{step}w{workers}")
+            results[(step, workers)] = r
+            print(f"{f'step {step} m, {workers} worker(s)':34} {r['poses']:9.3g} "
+                  f"{r['wall']:7.1f}s {r['compute']:7.1f}s {r['poses'] / r['compute']:9.3g} "
+                  f"{r['client_mb']:6.0f}MB {r['worker_mb']:6.0f}MB")  # fmt: skip
+        one, two = results[(0.087, 1)], results[(0.087, 2)]
+        speedup = one["wall"] / two["wall"]
+        print(f"speed-up 1 -> 2 workers (wall): {speedup:.2f}x (target >= 1.7)")
+        print(f"1e6 poses, 2 workers: {two['wall']:.1f} s wall (target <= 25 s)")
+        peak = max(max(r["client_mb"], r["worker_mb"]) for r in results.values())
+        print(f"peak RSS of any process: {peak:.0f} MB (target <= 1000 MB)")
+        met += (speedup >= 1.7) + (two["wall"] <= 25) + (peak <= 1000)
+        total += 3
+        print("note: the machine is shared; compare the per-pose column of the table with "
+              "the grid rate to see contention")  # fmt: skip
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    print(f"targets met: {met}/{total}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

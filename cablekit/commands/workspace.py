@@ -1,0 +1,546 @@
+"""``cablekit workspace``: a robot's workspace over a position grid, on Dask.
+
+The grid (``--box`` x ``--step`` at one orientation) is split into chunks of
+``--chunk`` poses; each chunk is one Dask task that evaluates
+:func:`cablekit.control.workspace.evaluate` on its poses. By default the
+tasks run on an embedded ``dask.distributed`` LocalCluster (worker processes,
+one thread each, BLAS pinned to one thread inside every task); with
+``--scheduler tcp://HOST:PORT`` on an existing cluster. The client writes
+every finished chunk to ``DIR/workspace.zarr`` (arrays ``poses``,
+``feasible``, ``margin``) and then adds it to the ``done_chunks`` attribute,
+so a killed run started again computes only the chunks that are missing.
+At the end: ``workspace_summary.json`` and slice plots ``workspace_z*.png``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import json
+import math
+import os
+import shutil
+import sys
+import time
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, NamedTuple
+
+from cablekit.commands import load_robot_arg
+from cablekit.errors import CablekitError
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from cablekit.robots import CableRobot
+
+__all__ = ["Grid", "compute_chunk", "register", "run_workspace"]
+
+#: Poses per task by default (~0.5 s of work for cogiro8 with straight cables).
+DEFAULT_CHUNK = 20_000
+#: Bytes of the store per pose and per nq (poses, float64) plus feasible and margin.
+STORE_BYTES_PER_POSE = 8 + 1
+#: Working memory of ``evaluate`` per pose of a chunk, measured for cogiro8 [bytes].
+TASK_BYTES_PER_POSE = 2_000
+#: Largest grid the command plans [poses].
+MAX_POSES = 10**10
+#: Seconds to wait for a scheduler given with ``--scheduler``.
+CONNECT_TIMEOUT = 5.0
+#: glibc mmap threshold of the embedded cluster's workers [bytes] (see ``_client``).
+MMAP_THRESHOLD = 64 * 2**20
+#: z levels drawn as slice plots (bottom, middle, top) [-].
+SLICES = 3
+
+
+class Grid(NamedTuple):
+    """A position grid at one orientation, flattened with x fastest and z slowest.
+
+    Attributes:
+        axes: The x, y, z values [m].
+        base: The configuration every pose starts from (its orientation) [m, rad].
+        columns: Indices of the x, y, z joints in q.
+    """
+
+    axes: tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...]]
+    base: tuple[float, ...]
+    columns: tuple[int, int, int]
+
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        """Points along z, y, x."""
+        return len(self.axes[2]), len(self.axes[1]), len(self.axes[0])
+
+    @property
+    def size(self) -> int:
+        """Number of poses."""
+        nz, ny, nx = self.shape
+        return nz * ny * nx
+
+    def poses(self, start: int, stop: int) -> np.ndarray:
+        """Configurations ``(stop - start, nq)`` of the flat indices ``start:stop``."""
+        import numpy as np
+
+        nz, ny, nx = self.shape
+        k = np.arange(start, min(stop, self.size))
+        q = np.tile(np.array(self.base), (len(k), 1))
+        q[:, self.columns[0]] = np.array(self.axes[0])[k % nx]
+        q[:, self.columns[1]] = np.array(self.axes[1])[(k // nx) % ny]
+        q[:, self.columns[2]] = np.array(self.axes[2])[k // (nx * ny)]
+        return q
+
+
+def _axis(name: str, lo: float, hi: float, step: float) -> tuple[float, ...]:
+    if not (math.isfinite(lo) and math.isfinite(hi)) or hi < lo:
+        raise CablekitError(
+            f"--box {name}: {lo!r} .. {hi!r} is empty or not finite; valid: finite, "
+            f"{name}0 <= {name}1 [m]"
+        )
+    count = int(math.floor((hi - lo) / step + 1e-9)) + 1
+    if count > MAX_POSES:
+        raise CablekitError(f"--box {name} / --step: {count} points; valid: <= {MAX_POSES}")
+    return tuple(lo + step * i for i in range(count))
+
+
+def plan_grid(robot: CableRobot, box: list[float], step: float, rpy: list[float] | None) -> Grid:
+    """The grid of ``--box X0 X1 Y0 Y1 Z0 Z1 --step S [--rpy R P Y]``.
+
+    Raises:
+        CablekitError: An empty box, a step <= 0 or not finite, a robot
+            without x, y, z (and roll, pitch, yaw for ``--rpy``) joints.
+    """
+    if not (math.isfinite(step) and step > 0):
+        raise CablekitError(f"--step {step!r} is not valid; valid: a finite step > 0 [m]")
+    names = robot.joint_names
+    missing = [j for j in ("x", "y", "z") if j not in names]
+    if missing:
+        raise CablekitError(
+            f"{robot.name}: a workspace grid needs joints x, y, z; it has {', '.join(names)}"
+        )
+    counts = 1
+    for i, axis in enumerate("xyz"):
+        lo, hi = box[2 * i], box[2 * i + 1]
+        if not (math.isfinite(lo) and math.isfinite(hi)) or hi < lo:
+            raise CablekitError(
+                f"--box {axis}: {lo!r} .. {hi!r} is empty or not finite; valid: finite, "
+                f"{axis.upper()}0 <= {axis.upper()}1 [m]"
+            )
+        counts *= int(math.floor((hi - lo) / step + 1e-9)) + 1
+    if counts > MAX_POSES:
+        raise CablekitError(
+            f"--box / --step give {counts:.3g} poses; valid: at most {MAX_POSES:.0e} "
+            "(a larger --step or a smaller box)"
+        )
+    axes = tuple(_axis(a, box[2 * i], box[2 * i + 1], step) for i, a in enumerate("xyz"))
+    base = [float(v) for v in robot.neutral()]
+    if rpy is not None:
+        angles = dict(zip(("roll", "pitch", "yaw"), rpy))
+        absent = [a for a in angles if a not in names]
+        if absent:
+            raise CablekitError(
+                f"{robot.name}: --rpy needs joints roll, pitch, yaw; it has {', '.join(names)}"
+            )
+        if not all(math.isfinite(v) for v in rpy):
+            raise CablekitError(f"--rpy {rpy!r} is not valid; valid: finite angles [rad]")
+        for joint, value in angles.items():
+            base[names.index(joint)] = float(value)
+    columns = (names.index("x"), names.index("y"), names.index("z"))
+    return Grid(axes, tuple(base), columns)  # type: ignore[arg-type]
+
+
+# -- the task ------------------------------------------------------------------------
+
+
+@functools.lru_cache(maxsize=4)
+def _robot(name: str) -> CableRobot:
+    """The robot of a task, loaded once per worker process and name."""
+    return load_robot_arg(name)
+
+
+def compute_chunk(
+    robot_name: str, grid: Grid, start: int, stop: int, cable_model: str, condition: str
+) -> tuple[int, np.ndarray, np.ndarray]:
+    """One task: verdicts and margins of the grid's poses ``start:stop`` (BLAS on one thread).
+
+    Returns ``(start, feasible (k,), margin (k,) [N])``.
+    """
+    from threadpoolctl import threadpool_limits  # type: ignore[import-untyped]
+
+    from cablekit.control import workspace
+
+    with threadpool_limits(limits=1):
+        res = workspace.evaluate(
+            _robot(robot_name),
+            grid.poses(start, stop),
+            cable_model=cable_model,
+            condition=condition,
+        )
+    return start, res.feasible, res.margin
+
+
+# -- the store ------------------------------------------------------------------------
+
+
+def _estimate(grid: Grid, nq: int, chunk: int, workers: int, out: Path) -> dict[str, float]:
+    """Disk and memory a run needs; refuse one that does not fit (before any work)."""
+    import psutil  # type: ignore[import-untyped]
+
+    disk = grid.size * (8 * nq + STORE_BYTES_PER_POSE)
+    nz, ny, nx = grid.shape
+    task_memory = chunk * TASK_BYTES_PER_POSE
+    client_memory = 2 * workers * chunk * (8 * nq + 9) + 4 * nx * ny * 8
+    free_disk = shutil.disk_usage(out if out.exists() else out.parent).free
+    available = psutil.virtual_memory().available
+    if disk > free_disk:
+        raise CablekitError(
+            f"the grid of {grid.size:.3g} poses needs up to {disk / 1e9:.3g} GB in "
+            f"workspace.zarr; {out} has {free_disk / 1e9:.3g} GB free (valid: a larger --step "
+            "or a smaller --box)"
+        )
+    if task_memory * workers + client_memory > available:
+        raise CablekitError(
+            f"--chunk {chunk} with {workers} workers needs about "
+            f"{(task_memory * workers + client_memory) / 1e9:.3g} GB of memory; "
+            f"{available / 1e9:.3g} GB are available (valid: a smaller --chunk or fewer workers)"
+        )
+    return {"disk": disk, "task_memory": task_memory, "client_memory": client_memory}
+
+
+def _spec(robot_name: str, grid: Grid, chunk: int, model: str, condition: str) -> dict[str, Any]:
+    return {
+        "robot": robot_name,
+        "axes": [list(a) for a in grid.axes],
+        "base": list(grid.base),
+        "columns": list(grid.columns),
+        "chunk": chunk,
+        "cable_model": model,
+        "condition": condition,
+    }
+
+
+def _open_store(path: Path, spec: dict[str, Any], size: int, nq: int) -> Any:
+    """The run's Zarr group: new, or the same grid's to resume (another grid's is refused)."""
+    import numpy as np
+    import zarr
+
+    if path.exists():
+        try:
+            group = zarr.open_group(str(path), mode="r+")
+            old = group.attrs.get("spec")
+        except Exception:  # not a store zarr can read
+            old = None
+        if old != spec:
+            raise CablekitError(
+                f"{path} holds another run (a different robot, grid, chunk size or model); "
+                "give another --out or delete it"
+            )
+        return group
+    chunk = spec["chunk"]
+    group = zarr.open_group(str(path), mode="w")
+    create = getattr(group, "create_array", None) or group.create_dataset  # zarr 3 or 2.18
+    create("poses", shape=(size, nq), chunks=(chunk, nq), dtype="f8")
+    create("feasible", shape=(size,), chunks=(chunk,), dtype="bool")
+    create("margin", shape=(size,), chunks=(chunk,), dtype="f8", fill_value=np.nan)
+    group.attrs["spec"] = spec
+    group.attrs["done_chunks"] = []
+    return group
+
+
+# -- the run --------------------------------------------------------------------------
+
+
+class RunStats(NamedTuple):
+    """What one run did (the summary's counts)."""
+
+    chunks: int
+    computed: int
+    poses_per_second: float
+    seconds: float
+
+
+def _client(scheduler: str | None, workers: int) -> Any:
+    from distributed import Client, LocalCluster
+
+    if scheduler is not None:
+        try:
+            return Client(scheduler, timeout=f"{CONNECT_TIMEOUT}s")
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise CablekitError(
+                f"cannot reach the Dask scheduler at {scheduler} within {CONNECT_TIMEOUT:g} s "
+                f"({type(exc).__name__}: {exc}); valid: the address of a running scheduler, "
+                "tcp://HOST:PORT"
+            ) from None
+    import dask
+
+    # the nanny's MALLOC_TRIM_THRESHOLD_ (returning freed memory to the OS at once) makes
+    # every large numpy temporary a fresh mmap: 35 % slower here; a fixed mmap threshold
+    # keeps them on the heap (peak memory per worker unchanged: one chunk's arrays)
+    environ = {"MALLOC_MMAP_THRESHOLD_": str(MMAP_THRESHOLD)}
+    with dask.config.set({"distributed.nanny.pre-spawn-environ": environ}):
+        cluster = LocalCluster(
+            n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
+        )
+    return Client(cluster)
+
+
+def _progress(done: int, total: int, computed: int, poses: int, start: float, tty: bool) -> None:
+    """One progress line: chunks stored of all, this run's poses/s, the time left [s]."""
+    elapsed = time.perf_counter() - start
+    rate = poses / elapsed if elapsed > 0 else 0.0
+    eta = (total - done) * elapsed / computed
+    line = f"chunks {done}/{total}  {rate:.3g} poses/s  ETA {eta:.0f} s"
+    print(("\r" + line) if tty else line, end="" if tty else "\n", file=sys.stderr, flush=True)
+
+
+def run_workspace(
+    robot_name: str,
+    grid: Grid,
+    out: Path,
+    *,
+    chunk: int = DEFAULT_CHUNK,
+    cable_model: str = "straight",
+    condition: str = "feasible",
+    scheduler: str | None = None,
+    workers: int | None = None,
+    on_chunk: Callable[[int], None] | None = None,
+) -> RunStats:
+    """Compute the missing chunks of a grid into ``out/workspace.zarr`` (resumable).
+
+    ``on_chunk`` is called with each chunk's index once it is stored.
+
+    Raises:
+        CablekitError: A grid that does not fit on disk or in memory, a store
+            of another run, an unreachable scheduler.
+    """
+    robot = _robot(robot_name)
+    n_workers = workers or os.cpu_count() or 1
+    out.mkdir(parents=True, exist_ok=True)
+    _estimate(grid, robot.nq, chunk, n_workers, out)
+    spec = _spec(robot_name, grid, chunk, cable_model, condition)
+    group = _open_store(out / "workspace.zarr", spec, grid.size, robot.nq)
+    total = math.ceil(grid.size / chunk)
+    done = set(int(c) for c in group.attrs["done_chunks"])
+    todo = [c for c in range(total) if c not in done]
+    start_time = time.perf_counter()
+    tty = sys.stderr.isatty()
+    computed = poses = 0
+    if todo:
+        client = _client(scheduler, n_workers)
+        try:
+            for index, feasible, margin in _results(client, robot_name, grid, todo, chunk,
+                                                    cable_model, condition, n_workers):  # fmt: skip
+                lo = index * chunk
+                hi = lo + len(margin)
+                group["poses"][lo:hi] = grid.poses(lo, hi)
+                group["feasible"][lo:hi] = feasible
+                group["margin"][lo:hi] = margin
+                done.add(index)
+                group.attrs["done_chunks"] = sorted(done)  # after the data: a chunk is whole
+                computed += 1
+                poses += hi - lo
+                _progress(len(done), total, computed, poses, start_time, tty)
+                if on_chunk is not None:
+                    on_chunk(index)
+        finally:
+            cluster = getattr(client, "cluster", None)
+            client.close()
+            if scheduler is None and cluster is not None:
+                cluster.close()
+            if tty:
+                print(file=sys.stderr)
+    seconds = time.perf_counter() - start_time
+    return RunStats(total, computed, poses / seconds if seconds > 0 else 0.0, seconds)
+
+
+def _results(
+    client: Any,
+    robot_name: str,
+    grid: Grid,
+    todo: list[int],
+    chunk: int,
+    cable_model: str,
+    condition: str,
+    workers: int,
+) -> Iterator[tuple[int, np.ndarray, np.ndarray]]:
+    """Results of the chunks ``todo`` as they finish, at most 2 per worker in flight."""
+    from distributed import as_completed
+
+    pending = iter(todo)
+    queue = as_completed()
+
+    def submit() -> bool:
+        index = next(pending, None)
+        if index is None:
+            return False
+        queue.add(
+            client.submit(
+                compute_chunk,
+                robot_name,
+                grid,
+                index * chunk,
+                (index + 1) * chunk,
+                cable_model,
+                condition,
+                pure=False,
+                key=f"workspace-chunk-{index}-{time.time()}",
+            )  # fmt: skip
+        )
+        return True
+
+    for _ in range(2 * workers):
+        if not submit():
+            break
+    for future in queue:
+        start, feasible, margin = future.result()
+        future.release()
+        submit()
+        yield start // chunk, feasible, margin
+
+
+# -- outputs ------------------------------------------------------------------------------
+
+
+def summarize(group: Any, grid: Grid, step: float, stats: RunStats) -> dict[str, Any]:
+    """Fraction feasible, volume [m^3], margin statistics, read back chunk by chunk."""
+    import numpy as np
+
+    chunk = group.attrs["spec"]["chunk"]
+    count = feasible = computed = 0
+    total = total_feasible = 0.0
+    lo, hi = math.inf, -math.inf
+    for start in range(0, grid.size, chunk):
+        f = np.asarray(group["feasible"][start : start + chunk])
+        m = np.asarray(group["margin"][start : start + chunk])
+        count += len(f)
+        feasible += int(f.sum())
+        ok = np.isfinite(m)
+        computed += int(ok.sum())
+        if ok.any():
+            total += float(m[ok].sum())
+            total_feasible += float(m[f & ok].sum())
+            lo, hi = min(lo, float(m[ok].min())), max(hi, float(m[ok].max()))
+    spec = group.attrs["spec"]
+    return {
+        "robot": spec["robot"],
+        "cable_model": spec["cable_model"],
+        "condition": spec["condition"],
+        "poses": count,
+        "grid_shape_zyx": list(grid.shape),
+        "step_m": step,
+        "fraction_feasible": feasible / count if count else 0.0,
+        "volume_m3": feasible * step**3,
+        "margin_N": {
+            "computed": computed,
+            "min": lo if computed else None,
+            "max": hi if computed else None,
+            "mean": total / computed if computed else None,
+            "mean_feasible": total_feasible / feasible if feasible else None,
+        },
+        "chunks": stats.chunks,
+        "chunks_computed_this_run": stats.computed,
+        "poses_per_second": stats.poses_per_second,
+        "seconds": stats.seconds,
+    }
+
+
+def plot_slices(group: Any, grid: Grid, out: Path) -> list[Path]:
+    """Margin contours at up to :data:`SLICES` z levels, ``workspace_z<k>.png``."""
+    import numpy as np
+    from matplotlib.figure import Figure
+
+    nz, ny, nx = grid.shape
+    levels = sorted({0, nz // 2, nz - 1})[:SLICES]
+    paths = []
+    for k in levels:
+        start = k * nx * ny
+        margin = np.asarray(group["margin"][start : start + nx * ny]).reshape(ny, nx)
+        fig = Figure(figsize=(6, 5))
+        ax = fig.add_subplot()
+        x, y = np.array(grid.axes[0]), np.array(grid.axes[1])
+        if nx > 1 and ny > 1 and np.isfinite(margin).any():
+            filled = ax.contourf(x, y, np.ma.masked_invalid(margin), levels=20)  # NaN: blank
+            fig.colorbar(filled, ax=ax, label="capacity margin [N]")
+            if np.nanmin(margin) < 0 < np.nanmax(margin):
+                ax.contour(x, y, margin, levels=[0.0], colors="k", linewidths=1.5)
+        else:
+            ax.scatter(np.repeat(x[None], ny, 0), np.repeat(y[:, None], nx, 1), c=margin)
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+        ax.set_title(f"z = {grid.axes[2][k]:.3g} m (black: margin 0; blank: not computed)")
+        ax.set_aspect("equal")
+        path = out / f"workspace_z{k}.png"
+        fig.savefig(path, dpi=80)
+        paths.append(path)
+    return paths
+
+
+def _run(args: argparse.Namespace) -> int:
+    import zarr
+
+    if args.chunk is not None and args.chunk < 1:
+        raise CablekitError(f"--chunk {args.chunk} is not valid; valid: >= 1 poses")
+    if args.workers is not None and args.workers < 1:
+        raise CablekitError(f"--workers {args.workers} is not valid; valid: >= 1")
+    robot = _robot(args.robot)
+    grid = plan_grid(robot, args.box, args.step, args.rpy)
+    out = Path(args.out)
+    chunk = args.chunk or DEFAULT_CHUNK
+    stats = run_workspace(
+        args.robot, grid, out, chunk=chunk, cable_model=args.cable_model,
+        condition=args.condition, scheduler=args.scheduler, workers=args.workers,
+    )  # fmt: skip
+    group = zarr.open_group(str(out / "workspace.zarr"), mode="r")
+    summary = summarize(group, grid, args.step, stats)
+    (out / "workspace_summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    plots = plot_slices(group, grid, out)
+    print(
+        f"{robot.name} {args.cable_model} {args.condition}: {summary['poses']} poses, "
+        f"{100 * summary['fraction_feasible']:.1f} % feasible, volume "
+        f"{summary['volume_m3']:.4g} m^3; computed {stats.computed} of {stats.chunks} chunks "
+        f"in {stats.seconds:.1f} s ({stats.poses_per_second:.3g} poses/s)\n"
+        f"wrote {out / 'workspace.zarr'}, {out / 'workspace_summary.json'}, "
+        f"{', '.join(p.name for p in plots)}",
+        flush=True,
+    )
+    return 0
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``workspace`` to the command line."""
+    parser = subparsers.add_parser(
+        "workspace",
+        help="wrench-feasible / closure workspace over a position grid, on Dask",
+        description="Evaluate the workspace condition and capacity margin of a platform "
+        "robot over a position grid at one orientation. The grid is split into chunks, one "
+        "Dask task each, on an embedded local cluster or --scheduler; results go to "
+        "DIR/workspace.zarr chunk by chunk (a killed run resumes with the missing chunks), "
+        "with workspace_summary.json and slice plots workspace_z*.png.",
+    )
+    parser.add_argument("robot", metavar="ROBOT", help="cdpr6, cogiro8 or a robot spec file")
+    parser.add_argument(
+        "--box", nargs=6, type=float, required=True,
+        metavar=("X0", "X1", "Y0", "Y1", "Z0", "Z1"), help="position box [m]",
+    )  # fmt: skip
+    parser.add_argument("--step", type=float, required=True, metavar="S", help="grid step [m]")
+    parser.add_argument(
+        "--rpy", nargs=3, type=float, metavar=("R", "P", "Y"),
+        help="orientation: roll, pitch, yaw [rad] (default: the robot's rest orientation)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--cable-model", choices=("straight", "catenary"), default="straight",
+        help="cable model (default straight)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--condition", choices=("feasible", "closure"), default="feasible",
+        help="wrench-feasible under gravity (default) or wrench closure",
+    )  # fmt: skip
+    parser.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    parser.add_argument(
+        "--scheduler", metavar="ADDRESS", help="an existing Dask scheduler, tcp://HOST:PORT"
+    )
+    parser.add_argument(
+        "--workers", type=int, metavar="N", help="local worker processes (default: cores)"
+    )
+    parser.add_argument(
+        "--chunk", type=int, metavar="N", help=f"poses per task (default {DEFAULT_CHUNK})"
+    )
+    parser.set_defaults(run=_run)

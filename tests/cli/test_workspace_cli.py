@@ -1,0 +1,211 @@
+"""``cablekit workspace``: chunked Dask runs, resumable Zarr store, real schedulers, bad input."""
+
+import json
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import zarr
+
+import cablekit
+from cablekit.cli import main
+from cablekit.commands import workspace as ws_cmd
+from cablekit.control import workspace
+
+#: A small cogiro8 grid: 15 x 11 x 5 = 825 poses with verdicts of both kinds.
+BOX = ["-7", "7", "-5", "5", "0.5", "5"]
+STEP = "1.0"
+DASK = Path(sys.executable).parent / "dask"
+
+
+def store(out):
+    return zarr.open_group(str(Path(out) / "workspace.zarr"), mode="r")
+
+
+def run_cli(out, *extra):
+    args = ["workspace", "cogiro8", "--box", *BOX, "--step", STEP, "--out", str(out)]
+    return main([*args, "--workers", "1", *extra])
+
+
+def test_a_run_equals_the_serial_evaluation_whatever_the_chunk_size(tmp_path, capsys):
+    assert run_cli(tmp_path / "a", "--chunk", "128") == 0
+    assert run_cli(tmp_path / "b", "--chunk", "1000") == 0
+    a, b = store(tmp_path / "a"), store(tmp_path / "b")
+    poses = np.asarray(a["poses"][:])
+    assert poses.shape == (825, 6)
+    serial = workspace.evaluate(cablekit.load_robot("cogiro8"), poses)
+    np.testing.assert_array_equal(a["feasible"][:], serial.feasible)
+    np.testing.assert_array_equal(a["margin"][:], serial.margin)
+    np.testing.assert_array_equal(b["feasible"][:], serial.feasible)
+    np.testing.assert_array_equal(b["margin"][:], serial.margin)
+    np.testing.assert_array_equal(b["poses"][:], poses)
+    assert a.attrs["done_chunks"] == list(range(7)) and b.attrs["done_chunks"] == [0]
+    summary = json.loads((tmp_path / "a" / "workspace_summary.json").read_text())
+    assert summary["poses"] == 825
+    assert summary["fraction_feasible"] == pytest.approx(serial.feasible.mean())
+    assert summary["volume_m3"] == pytest.approx(serial.feasible.sum() * 1.0)
+    assert summary["margin_N"]["min"] == pytest.approx(np.nanmin(serial.margin))
+    assert 0 < summary["fraction_feasible"] < 1
+    assert sorted(p.name for p in (tmp_path / "a").glob("workspace_z*.png")) == [
+        "workspace_z0.png", "workspace_z2.png", "workspace_z4.png",
+    ]  # fmt: skip
+    captured = capsys.readouterr()
+    assert "chunks 7/7" in captured.err and "poses/s" in captured.err and "ETA" in captured.err
+    assert "computed 7 of 7 chunks" in captured.out
+
+
+def test_an_interrupted_run_resumes_with_only_the_missing_chunks(tmp_path, monkeypatch):
+    robot = cablekit.load_robot("cogiro8")
+    grid = ws_cmd.plan_grid(robot, [float(b) for b in BOX], float(STEP), None)
+    stored = []
+
+    def stop_after_three(index):
+        stored.append(index)
+        if len(stored) == 3:
+            raise KeyboardInterrupt  # Ctrl-C after three chunks are stored
+
+    with pytest.raises(KeyboardInterrupt):
+        ws_cmd.run_workspace("cogiro8", grid, tmp_path, chunk=100, workers=1,
+                             on_chunk=stop_after_three)  # fmt: skip
+    assert sorted(store(tmp_path).attrs["done_chunks"]) == sorted(stored)
+    again = []
+    stats = ws_cmd.run_workspace("cogiro8", grid, tmp_path, chunk=100, workers=1,
+                                 on_chunk=again.append)  # fmt: skip
+    assert stats.chunks == 9 and stats.computed == 6
+    assert sorted(again) == sorted(set(range(9)) - set(stored))
+    serial = workspace.evaluate(robot, grid.poses(0, grid.size))
+    np.testing.assert_array_equal(store(tmp_path)["margin"][:], serial.margin)
+    # a finished run computes nothing
+    assert ws_cmd.run_workspace("cogiro8", grid, tmp_path, chunk=100, workers=1).computed == 0
+
+
+def test_a_killed_process_resumes_with_only_the_missing_chunks(tmp_path):
+    cmd = [
+        sys.executable, "-m", "cablekit", "workspace", "cogiro8", "--box", "-7", "7", "-5", "5",
+        "0.5", "5", "--step", "0.25", "--chunk", "1000", "--workers", "1", "--out", str(tmp_path),
+    ]  # fmt: skip
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True, cwd=tmp_path)  # fmt: skip
+    deadline = time.monotonic() + 60
+    done = []
+    while time.monotonic() < deadline and proc.poll() is None:
+        try:
+            done = store(tmp_path).attrs["done_chunks"]
+        except Exception:  # the store is still being created
+            done = []
+        if len(done) >= 2:
+            break
+        time.sleep(0.05)
+    assert proc.poll() is None, "the run ended before it could be killed"
+    os.killpg(proc.pid, signal.SIGKILL)  # the run, its cluster and its workers
+    proc.wait()
+    done = list(store(tmp_path).attrs["done_chunks"])
+    total = 45  # 57 x 41 x 19 = 44403 poses in chunks of 1000
+    assert 2 <= len(done) < total
+    assert main([*cmd[3:]]) == 0
+    summary = json.loads((tmp_path / "workspace_summary.json").read_text())
+    assert summary["chunks"] == total
+    assert summary["chunks_computed_this_run"] == total - len(done)
+    poses = np.asarray(store(tmp_path)["poses"][:])
+    serial = workspace.evaluate(cablekit.load_robot("cogiro8"), poses)
+    np.testing.assert_array_equal(store(tmp_path)["feasible"][:], serial.feasible)
+
+
+def _free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.mark.skipif(not DASK.exists() and shutil.which("dask") is None, reason="no dask CLI")
+def test_a_real_scheduler_and_two_workers_through_scheduler(tmp_path):
+    dask_cli = str(DASK) if DASK.exists() else shutil.which("dask")
+    port = _free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    procs = [
+        subprocess.Popen([dask_cli, "scheduler", "--host", "127.0.0.1", "--port", str(port),
+                          "--no-dashboard"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    ]  # fmt: skip
+    try:
+        for _ in range(2):
+            procs.append(subprocess.Popen(
+                [dask_cli, "worker", address, "--nthreads", "1", "--no-dashboard",
+                 "--host", "127.0.0.1"],
+                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+            ))  # fmt: skip
+        from distributed import Client
+
+        with Client(address, timeout="20s") as client:
+            client.wait_for_workers(2, timeout=20)
+            assert len(client.scheduler_info()["workers"]) == 2
+        out = tmp_path / "remote"
+        args = ["workspace", "cogiro8", "--box", *BOX, "--step", STEP, "--out", str(out)]
+        assert main([*args, "--chunk", "100", "--scheduler", address]) == 0
+        poses = np.asarray(store(out)["poses"][:])
+        serial = workspace.evaluate(cablekit.load_robot("cogiro8"), poses)
+        np.testing.assert_array_equal(store(out)["margin"][:], serial.margin)
+        assert store(out).attrs["done_chunks"] == list(range(9))
+    finally:
+        for proc in reversed(procs):
+            proc.terminate()
+        for proc in procs:
+            proc.wait(timeout=10)
+
+
+# -- bad input: one line, exit 2 -----------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--box", "1", "0", "-5", "5", "0.5", "5", "--step", "1"], "--box x: 1.0 .. 0.0 is empty"),
+        (["--box", *BOX, "--step", "0"], "--step 0.0 is not valid; valid: a finite step > 0"),
+        (["--box", *BOX, "--step", "-1"], "--step -1.0 is not valid"),
+        (["--box", *BOX, "--step", "nan"], "--step nan is not valid"),
+        (["--box", *BOX, "--step", "1e-6"], "poses; valid: at most 1e+10"),
+        (["--box", *BOX, "--step", "1", "--chunk", "0"], "--chunk 0 is not valid"),
+        (["--box", *BOX, "--step", "1", "--rpy", "0", "nan", "0"], "--rpy"),
+    ],
+)
+def test_bad_grids_are_refused_before_any_work(tmp_path, capsys, args, message):
+    out = tmp_path / "out"
+    assert main(["workspace", "cogiro8", *args, "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("cablekit: error: ") and message in err, err
+    assert not (out / "workspace.zarr").exists()
+
+
+def test_a_grid_larger_than_the_free_disk_is_refused_with_the_estimate(tmp_path, capsys,
+                                                                       monkeypatch):  # fmt: skip
+    usage = shutil.disk_usage(tmp_path)
+    monkeypatch.setattr(ws_cmd.shutil, "disk_usage", lambda _: usage._replace(free=1000))
+    assert run_cli(tmp_path) == 2
+    err = capsys.readouterr().err
+    assert "needs up to" in err and "GB free" in err and "larger --step" in err
+    assert not (tmp_path / "workspace.zarr").exists()
+
+
+def test_a_chunk_larger_than_the_memory_is_refused(tmp_path, capsys):
+    assert run_cli(tmp_path, "--chunk", str(10**12)) == 2
+    assert "of memory" in capsys.readouterr().err
+
+
+def test_an_unreachable_scheduler_is_an_error(tmp_path, capsys):
+    start = time.monotonic()
+    assert run_cli(tmp_path, "--scheduler", f"tcp://127.0.0.1:{_free_port()}") == 2
+    assert time.monotonic() - start < 15
+    err = capsys.readouterr().err
+    assert "cannot reach the Dask scheduler at tcp://127.0.0.1:" in err
+
+
+def test_a_store_of_another_run_is_refused(tmp_path, capsys):
+    assert run_cli(tmp_path, "--chunk", "500") == 0
+    assert run_cli(tmp_path, "--chunk", "400") == 2
+    assert "holds another run" in capsys.readouterr().err

@@ -6,7 +6,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.cablekit-deps
 EDITABLE := --config-settings editable_mode=strict
 
-.PHONY: demo test lint typecheck unit fuzz bench install urdf clean
+.PHONY: demo test lint typecheck unit fuzz bench docs install urdf clean
 
 $(STAMP): pyproject.toml constraints.txt
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -42,6 +42,10 @@ fuzz: install
 
 bench: install
 	$(BIN)/python benchmarks/run_all.py
+
+# The documentation site into site/ (warnings are errors).
+docs: install
+	$(BIN)/mkdocs build --strict
 
 urdf: install
 	cd $(VENV) && bin/python -m cablekit.robots.generate  # not from the root: see cablekit/__init__.py

@@ -20,3 +20,17 @@ def test_tutorial_runs(page: Path) -> None:
     namespace: dict[str, object] = {}
     for block in blocks:
         exec(compile(block, str(page), "exec"), namespace)
+
+
+def test_the_site_builds_without_a_warning(tmp_path: Path) -> None:
+    """``make docs``: mkdocs --strict turns every warning (a broken link or reference) into a failure."""
+    import subprocess
+    import sys
+
+    mkdocs = Path(sys.executable).with_name("mkdocs")
+    done = subprocess.run(
+        [str(mkdocs), "build", "--strict", "-q", "-d", str(tmp_path / "site")],
+        cwd=DOCS.parent, capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    assert (tmp_path / "site" / "reference" / "control" / "index.html").is_file()

@@ -33,3 +33,6 @@ def test_readme_snippets_run() -> None:
     assert np.abs(fk.q[0] - cog.neutral()).max() < 1e-9  # type: ignore[attr-defined]
     assert sim.completed and not sim.slack.any()  # type: ignore[attr-defined]
     assert sim.q[-1, 2] > sim.q[0, 2]  # type: ignore[attr-defined]  (shorter cables lift it)
+    ws = namespace["ws"]
+    assert ws.feasible.shape == (5,) and ws.feasible[2]  # type: ignore[attr-defined]  (the centre)
+    assert (ws.margin[ws.feasible] > 0).all()  # type: ignore[attr-defined]

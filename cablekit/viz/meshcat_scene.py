@@ -1,14 +1,12 @@
 """meshcat backend of :class:`~cablekit.viz.viewer.Viewer`.
 
-Scene tree (under meshcat's ``/meshcat``): ``<robot>/anchors``, ``posts``,
-``platform`` (cdpr6: a frustum whose rims pass through the bottom and top
-attachment circles, as in the seed paper's Fig. 1; other platforms: the
-convex hull of their attachments), ``attachments``, ``cables/<name>/sNN``
-(tube segments); for the arm ``links``, ``ujoints``, ``discs``, ``tool``.
-Every drawn part is a unit primitive placed by a transform (position,
-quaternion, scale), so an animation only animates transforms and colours:
-a cable polyline of fixed point count becomes a chain of cylinder segments
-whose transforms follow the changing shape (sagging cables included).
+What is drawn comes from :func:`cablekit.viz.parts.scene_parts` (the same
+for any backend); this module turns its shapes into meshcat objects and its
+placements into transforms. Scene tree (under meshcat's ``/meshcat``):
+``<robot>/<part path>``: ``anchors``, ``posts``, ``platform``,
+``attachments``, ``cables/<name>/sNN`` (tube segments); for the arm
+``links``, ``ujoints``, ``discs``, ``tool``. An animation only animates
+transforms and colours.
 
 Camera (meshcat 0.3.2 has no camera helpers and its orbit controls always
 look at the world origin): the scene root ``/`` gets meshcat's z-up rotation
@@ -25,10 +23,9 @@ Static output needs no server (:class:`~cablekit.viz.static_html.SceneRecorder`)
 from __future__ import annotations
 
 import html
-import math
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -36,18 +33,16 @@ from numpy.typing import ArrayLike, NDArray
 
 from cablekit.errors import ViewerError
 from cablekit.robots import CableRobot
-from cablekit.viz.cable_state import check_cable_points, static_tensions
 from cablekit.viz.colors import TensionColorScale
 from cablekit.viz.framing import CameraView, fit_camera
+from cablekit.viz.parts import PLATFORM_FRAME, Part, Shape, scene_parts, translations
 from cablekit.viz.static_html import EmbeddedScene, SceneRecorder, scene_page
 from cablekit.viz.viewer import Viewer
 
-__all__ = ["MeshcatViewer"]
+__all__ = ["PLATFORM_FRAME", "MeshcatViewer"]
 
 FloatArray = NDArray[np.float64]
 
-#: Frame of a platform robot's moving body.
-PLATFORM_FRAME = "platform"
 #: meshcat's scene root is rotated so that z is up (three.js is y-up).
 _Z_UP = np.array([[1.0, 0, 0, 0], [0, 0, 1, 0], [0, -1, 0, 0], [0, 0, 0, 1]])
 #: Side of meshcat's default grid [m].
@@ -57,41 +52,6 @@ _AXES_SIZE = 0.5
 #: Frames per second of the animation clock.
 _FPS = 30.0
 
-_STRUCTURE = 0x9AA3AD
-_PLATFORM = 0xC8793A
-_LINK = 0x5B6B7B
-_DISC = 0xD8DEE6
-_JOINT = 0x34495E
-
-
-class _Part(NamedTuple):
-    """A primitive placed in the world at each of n frames."""
-
-    path: str
-    geometry: Any
-    color: int
-    opacity: float
-    position: FloatArray  # (n, 3) [m]
-    quaternion: FloatArray  # (n, 4) x, y, z, w
-    scale: FloatArray  # (n, 3) [-]
-    rgb: FloatArray | None = None  # (n, 3) per-frame colour, or None
-    basic: bool = False  # unlit material (exact colours)
-
-
-def _quaternions(rotations: FloatArray) -> FloatArray:
-    """(n, 3, 3) rotation matrices -> (n, 4) quaternions x, y, z, w."""
-    return np.array([pin.Quaternion(np.asarray(r)).coeffs() for r in rotations]).reshape(-1, 4)
-
-
-def _y_to(direction: FloatArray) -> FloatArray:
-    """Quaternions (x, y, z, w) of the shortest rotations taking +y to ``direction``."""
-    d = direction / np.maximum(np.linalg.norm(direction, axis=-1, keepdims=True), 1e-300)
-    # q = (y x d, 1 + y . d), normalised; y x d = (d_z, 0, -d_x)
-    q = np.stack([d[..., 2], np.zeros_like(d[..., 0]), -d[..., 0], 1.0 + d[..., 1]], axis=-1)
-    flip = q[..., 3] < 1e-9
-    q[flip] = (1.0, 0.0, 0.0, 0.0)
-    return q / np.linalg.norm(q, axis=-1, keepdims=True)
-
 
 def _matrix(position: FloatArray, quaternion: FloatArray, scale: FloatArray) -> FloatArray:
     """Homogeneous transform of one pose (position, quaternion x y z w, scale)."""
@@ -100,70 +60,6 @@ def _matrix(position: FloatArray, quaternion: FloatArray, scale: FloatArray) -> 
     out = np.eye(4)
     out[:3, :3] = rot * scale[None, :]
     out[:3, 3] = position
-    return out
-
-
-def _segments(path: str, a: FloatArray, b: FloatArray, radius: float, **kw: Any) -> _Part:
-    """A cylinder of ``radius`` from ``a`` to ``b`` ((n, 3) each) at every frame."""
-    import meshcat.geometry as mg
-
-    delta = b - a
-    length = np.maximum(np.linalg.norm(delta, axis=-1), 1e-9)
-    scale = np.stack([np.ones_like(length), length, np.ones_like(length)], axis=-1)
-    return _Part(
-        path, mg.Cylinder(1.0, radius), position=0.5 * (a + b), quaternion=_y_to(delta),
-        scale=scale, **kw,
-    )  # fmt: skip
-
-
-def _fixed(path: str, geometry: Any, color: int, placements: FloatArray, **kw: Any) -> _Part:
-    """A primitive rigidly placed by ``placements`` ((n, 4, 4) world transforms)."""
-    n = len(placements)
-    return _Part(
-        path, geometry, color, kw.pop("opacity", 1.0), placements[:, :3, 3],
-        _quaternions(placements[:, :3, :3]), np.ones((n, 3)), **kw,
-    )  # fmt: skip
-
-
-def _translations(points: FloatArray) -> FloatArray:
-    out = np.tile(np.eye(4), (len(points), 1, 1))
-    out[:, :3, 3] = points
-    return out
-
-
-class _Kinematics:
-    """World placements of frames and joints of ``robot`` over a batch of q."""
-
-    def __init__(self, robot: CableRobot, qs: FloatArray) -> None:
-        self.robot = robot
-        model = robot.model
-        data = model.createData()
-        n = len(qs)
-        self.oMf = np.empty((n, model.nframes, 4, 4))
-        self.oMi = np.empty((n, model.njoints, 4, 4))
-        for k, q in enumerate(qs):
-            pin.framesForwardKinematics(model, data, q)
-            for f in range(model.nframes):
-                self.oMf[k, f] = data.oMf[f].homogeneous
-            for j in range(model.njoints):
-                self.oMi[k, j] = data.oMi[j].homogeneous
-
-    def frame(self, name: str) -> FloatArray:
-        """(n, 4, 4) placements of frame ``name``."""
-        return self.oMf[:, self.robot.frame_id(name)]
-
-    def position(self, name: str) -> FloatArray:
-        """(n, 3) positions of frame ``name``."""
-        return self.frame(name)[:, :3, 3]
-
-
-def _has_frames(robot: CableRobot, *names: str) -> bool:
-    return all(robot.model.existFrame(n) for n in names)
-
-
-def _rot(axis: str, angle: float) -> FloatArray:
-    out = np.eye(4)
-    out[:3, :3] = {"x": pin.utils.rotate("x", angle), "z": pin.utils.rotate("z", angle)}[axis]
     return out
 
 
@@ -391,7 +287,7 @@ class MeshcatViewer(Viewer):
         root = _Z_UP.copy()
         root[:3, 3] = _Z_UP[:3, :3] @ -cam.target
         self.vis["/"].set_transform(root)
-        self.vis["/Cameras/default"].set_transform(_translations(cam.target[None])[0])
+        self.vis["/Cameras/default"].set_transform(translations(cam.target[None])[0])
         offset = cam.position - cam.target
         node = self.vis["/Cameras/default/rotated/<object>"]
         # the camera's parent is rotated +90 deg about x: (x, y, z) -> (x, z, -y)
@@ -446,7 +342,20 @@ class MeshcatViewer(Viewer):
         # gradient instead and let the page's CSS paint behind the canvas.
         self.vis["/Background"].set_property("visible", False)
 
-    def _draw(self, root: str, parts: list[_Part]) -> None:
+    def _parts(
+        self,
+        robot: CableRobot,
+        qs: FloatArray,
+        tensions: FloatArray | None,
+        cable_points: Sequence[ArrayLike] | None,
+    ) -> list[Part]:
+        scene = scene_parts(robot, qs, tensions, cable_points, self.cable_radius)
+        self._extra_points = scene.points
+        if scene.scale is not None:
+            self._scale = scene.scale
+        return scene.parts
+
+    def _draw(self, root: str, parts: list[Part]) -> None:
         import meshcat.geometry as mg
 
         self.vis[root].delete()
@@ -458,281 +367,28 @@ class MeshcatViewer(Viewer):
                 r, g, b = (int(round(255 * c)) for c in part.rgb[0])
                 color = (r << 16) | (g << 8) | b
             kind = mg.MeshBasicMaterial if part.basic else mg.MeshLambertMaterial
-            node.set_object(part.geometry, kind(color=color, opacity=part.opacity))
+            node.set_object(_geometry(part.shape), kind(color=color, opacity=part.opacity))
             node.set_transform(_matrix(part.position[0], part.quaternion[0], part.scale[0]))
             self._points[root].append(part.position)
         self._points[root].extend(self._extra_points)
 
-    def _parts(
-        self,
-        robot: CableRobot,
-        qs: FloatArray,
-        tensions: FloatArray | None,
-        cable_points: Sequence[ArrayLike] | None,
-    ) -> list[_Part]:
-        n = len(qs)
-        kin = _Kinematics(robot, qs)
-        if cable_points is None:
-            routes = robot.route_points(qs) if robot.num_cables else []
-            points = [np.asarray(r) for r in routes]
-        else:
-            points = check_cable_points(robot, cable_points, n)
-        if tensions is None:
-            tensions = static_tensions(robot, qs)
-        if tensions.shape != (n, robot.num_cables):
-            raise ViewerError(
-                f"{robot.name}: tensions have shape {tensions.shape}; valid: "
-                f"({robot.num_cables},) for one configuration or ({n}, {robot.num_cables})"
-            )
-        everything: list[NDArray[np.float64]] = [
-            np.asarray(p, dtype=float).reshape(-1, 3) for p in points
-        ] + [np.asarray(kin.oMi[:, 1:, :3, 3], dtype=float).reshape(-1, 3)]
-        if _has_frames(robot, PLATFORM_FRAME):
-            everything.append(self._ground_points(robot, kin))
-        self._extra_points = everything
-        extent = float(np.ptp(np.vstack(everything), axis=0).max())
-        extent = max(extent, 1e-3)
-        if _has_frames(robot, PLATFORM_FRAME, "anchor_1"):
-            parts = self._platform_parts(robot, kin, extent)
-        elif _has_frames(robot, "j1_prox", "tool"):
-            parts = self._arm_parts(robot, kin)
-        else:
-            parts = self._skeleton_parts(robot, kin, extent)
-        if robot.num_cables:
-            radius = self.cable_radius or extent / 700.0
-            parts += self._cable_parts(robot, points, tensions, radius)
-        return parts
 
-    @staticmethod
-    def _ground_points(robot: CableRobot, kin: _Kinematics) -> FloatArray:
-        anchors = [f for f in robot.frame_names if f.startswith("anchor_")]
-        pts = np.array([kin.position(a)[0] for a in anchors]).reshape(-1, 3)
-        ground = pts.copy()
-        ground[:, 2] = 0.0
-        return np.vstack([pts, ground])
+def _geometry(shape: Shape) -> Any:
+    """The meshcat object of a backend-neutral shape."""
+    import meshcat.geometry as mg
 
-    def _cable_parts(
-        self,
-        robot: CableRobot,
-        points: list[FloatArray],
-        tensions: FloatArray,
-        radius: float,
-    ) -> list[_Part]:
-        per_segment = _segment_tensions(robot, points, tensions)
-        self._scale = TensionColorScale.for_tensions(
-            np.concatenate([t.ravel() for t in per_segment])
-        )
-        parts = []
-        for name, pts, seg_t in zip(robot.cable_names, points, per_segment):
-            pts3 = pts if pts.ndim == 3 else pts[None]
-            rgb = self._scale.rgb(seg_t)  # (n, k - 1, 3)
-            for s in range(pts3.shape[1] - 1):
-                parts.append(
-                    _segments(
-                        f"cables/{name}/s{s:02d}",
-                        pts3[:, s],
-                        pts3[:, s + 1],
-                        radius,
-                        color=0,
-                        opacity=1.0,
-                        rgb=rgb[:, s],
-                        basic=True,
-                    )  # fmt: skip
-                )
-        return parts
-
-    def _platform_parts(self, robot: CableRobot, kin: _Kinematics, extent: float) -> list[_Part]:
-        import meshcat.geometry as mg
-
-        parts: list[_Part] = []
-        anchors = sorted(
-            (f for f in robot.frame_names if f.startswith("anchor_")),
-            key=lambda f: int(f.split("_")[1]) if f.split("_")[1].isdigit() else 0,
-        )
-        size = extent / 120.0
-        for a in anchors:
-            p = kin.position(a)
-            parts.append(_fixed(f"anchors/{a}", mg.Sphere(size), _JOINT, _translations(p)))
-            foot = p.copy()
-            foot[:, 2] = 0.0
-            parts.append(_segments(f"posts/{a}", foot, p, size / 3, color=_STRUCTURE, opacity=1.0))
-        platform = kin.frame(PLATFORM_FRAME)
-        attach = [f for f in robot.frame_names if f.startswith("attach_")]
-        inv = np.linalg.inv(platform[0])
-        local = np.array([(inv @ kin.frame(f)[0])[:3, 3] for f in attach]).reshape(-1, 3)
-        span = float(np.ptp(local, axis=0).max()) if len(local) > 1 else size
-        knob = min(size / 2, 0.06 * span)
-        for f in attach:
-            parts.append(
-                _fixed(f"attachments/{f}", mg.Sphere(knob), _JOINT, _translations(kin.position(f)))
-            )
-        frustum = _frustum(local)
-        if frustum is not None:
-            radius_bottom, radius_top, z_bottom, z_top = frustum
-            height = z_top - z_bottom
-            shape = mg.Cylinder(height, radiusTop=radius_top, radiusBottom=radius_bottom)
-            offset = _rot("x", math.pi / 2)
-            offset[2, 3] = 0.5 * (z_top + z_bottom)
-            parts.append(_fixed("platform", shape, _PLATFORM, platform @ offset))
-        elif len(local) >= 4:
-            from scipy.spatial import ConvexHull, QhullError
-
-            try:
-                hull = ConvexHull(local)
-                shape = mg.TriangularMeshGeometry(local, hull.simplices)
-            except QhullError:
-                shape = mg.Box(np.ptp(local, axis=0) + size)
-            parts.append(_fixed("platform", shape, _PLATFORM, platform, opacity=0.9))
-        else:
-            parts.append(_fixed("platform", mg.Box([size * 4] * 3), _PLATFORM, platform))
-        return parts
-
-    def _arm_parts(self, robot: CableRobot, kin: _Kinematics) -> list[_Part]:
-        import meshcat.geometry as mg
-
-        model = robot.model
-        parts: list[_Part] = []
-        names = robot.frame_names
-        modules = sorted(
-            {int(f[1:].split("_")[0]) for f in names if f.startswith("j") and f.endswith("_prox")}
-        )
-        hole = 0.018  # [m], the spec's hole radius when the hole frames are missing
-        if "j1_prox_h00" in names:
-            local = np.linalg.inv(kin.frame("j1_prox")[0]) @ kin.frame("j1_prox_h00")[0]
-            hole = float(np.linalg.norm(local[:3, 3]))
-        disc_radius = 1.35 * hole
-        disc_thickness = 0.15 * hole
-        to_x = _rot("z", -math.pi / 2)  # cylinder axis (y) along the frame's x
-        disc = mg.Cylinder(disc_thickness, disc_radius)
-        for k in modules:
-            for side in ("prox", "dist"):
-                frame = f"j{k}_{side}"
-                parts.append(
-                    _fixed(f"discs/{frame}", disc, _DISC, kin.frame(frame) @ to_x, opacity=0.75)
-                )
-        # links: from each distal disc to the next proximal disc (or the tool)
-        for k in modules:
-            start = kin.position(f"j{k}_dist")
-            stop = kin.position(f"j{k + 1}_prox") if k + 1 in modules else kin.position("tool")
-            parts.append(
-                _segments(f"links/link{k}", start, stop, 0.3 * hole, color=_LINK, opacity=1.0)
-            )
-        base = kin.frame("j1_prox")
-        back = base @ _translation(-0.12 * disc_radius * 8, 0, 0)
-        parts.append(
-            _segments(
-                "links/base",
-                back[:, :3, 3],
-                base[:, :3, 3],
-                0.9 * disc_radius,
-                color=_LINK,
-                opacity=1.0,
-            )
-        )
-        # universal joints: a sphere at the centre and a bar along each axis
-        for j in range(1, model.njoints):
-            name = model.names[j]
-            centre = kin.oMi[:, j, :3, 3]
-            axis = _joint_axis(model, j)
-            if axis is None:
-                continue
-            placement = kin.oMi[:, j]
-            direction = np.einsum("nij,j->ni", placement[:, :3, :3], axis)
-            half = 0.7 * hole * direction
-            parts.append(
-                _segments(
-                    f"ujoints/{name}",
-                    centre - half,
-                    centre + half,
-                    0.18 * hole,
-                    color=_JOINT,
-                    opacity=1.0,
-                )
-            )
-            parts.append(_fixed(f"ujoints/{name}_centre", mg.Sphere(0.3 * hole), _JOINT, placement))
-        parts.append(_fixed("tool", mg.Sphere(0.35 * hole), 0xE74C3C, kin.frame("tool")))
-        return parts
-
-    def _skeleton_parts(self, robot: CableRobot, kin: _Kinematics, extent: float) -> list[_Part]:
-        import meshcat.geometry as mg
-
-        model = robot.model
-        parts: list[_Part] = []
-        radius = extent / 80.0
-        for j in range(1, model.njoints):
-            parent = model.parents[j]
-            a, b = kin.oMi[:, parent, :3, 3], kin.oMi[:, j, :3, 3]
-            if np.linalg.norm(b - a, axis=-1).max() > 1e-9:
-                parts.append(
-                    _segments(f"links/{model.names[j]}", a, b, radius / 2, color=_LINK, opacity=1.0)
-                )
-            parts.append(
-                _fixed(f"joints/{model.names[j]}", mg.Sphere(radius), _JOINT, kin.oMi[:, j])
-            )
-        return parts
-
-
-def _segment_tensions(
-    robot: CableRobot, points: list[FloatArray], tensions: FloatArray
-) -> list[FloatArray]:
-    """Tension of every drawn segment, ``(n, k - 1)`` per cable [N].
-
-    ``tensions`` are at the attachment end B (a polyline's last point). Along
-    a heavy cable drawn with more than two points the tension grows with
-    height, T = T_B + w (z - z_B) (exact for a catenary); weightless cables
-    carry the same tension throughout.
-    """
-    out = []
-    for c, (cable, pts) in enumerate(zip(robot.cables, points)):
-        pts3 = pts if pts.ndim == 3 else pts[None]
-        t_b = tensions[:, c, None]
-        if cable.unit_weight > 0 and pts3.shape[1] > 2:
-            z_mid = 0.5 * (pts3[:, 1:, 2] + pts3[:, :-1, 2])
-            out.append(t_b + cable.unit_weight * (z_mid - pts3[:, -1:, 2]))
-        else:
-            out.append(np.repeat(t_b, pts3.shape[1] - 1, axis=1))
-    return out
-
-
-def _translation(x: float, y: float, z: float) -> FloatArray:
-    out = np.eye(4)
-    out[:3, 3] = (x, y, z)
-    return out
-
-
-def _joint_axis(model: pin.Model, j: int) -> FloatArray | None:
-    """Axis of revolute joint ``j`` in its own frame, or ``None`` for other joints."""
-    short = model.joints[j].shortname()
-    for suffix, axis in (("RX", (1.0, 0, 0)), ("RY", (0, 1.0, 0)), ("RZ", (0, 0, 1.0))):
-        if short.endswith(suffix):
-            return np.array(axis)
-    if "RevoluteUnaligned" in short:
-        return np.asarray(model.joints[j].extract().axis, dtype=float)
-    return None
-
-
-def _frustum(local: FloatArray) -> tuple[float, float, float, float] | None:
-    """Rims of a frustum through the attachments, or ``None``.
-
-    Returns (radius_bottom, radius_top, z_bottom, z_top) when the attachments
-    lie on two horizontal circles centred on the platform's z axis, each with
-    at least 3 points.
-    """
-    if len(local) < 6:
-        return None
-    z = local[:, 2]
-    z_bottom, z_top = z.min(), z.max()
-    if z_top - z_bottom < 1e-6:
-        return None
-    bottom = np.abs(z - z_bottom) < 1e-6 * max(1.0, abs(z_bottom))
-    top = np.abs(z - z_top) < 1e-6 * max(1.0, abs(z_top))
-    if bottom.sum() < 3 or top.sum() < 3 or not (bottom | top).all():
-        return None
-    radii = np.linalg.norm(local[:, :2], axis=1)
-    rb, rt = radii[bottom], radii[top]
-    if np.ptp(rb) > 0.02 * rb.mean() or np.ptp(rt) > 0.02 * rt.mean():
-        return None
-    return float(rb.mean()), float(rt.mean()), float(z_bottom), float(z_top)
+    if shape.kind == "sphere":
+        return mg.Sphere(shape.size[0])
+    if shape.kind == "cylinder":
+        height, top, bottom = shape.size
+        if top == bottom:
+            return mg.Cylinder(height, top)
+        return mg.Cylinder(height, radiusTop=top, radiusBottom=bottom)
+    if shape.kind == "box":
+        return mg.Box(list(shape.size))
+    if shape.kind == "mesh":
+        return mg.TriangularMeshGeometry(shape.vertices, shape.faces)
+    raise ViewerError(f"unknown shape {shape.kind!r}; valid: sphere, cylinder, box, mesh")
 
 
 class _TeeWindow:

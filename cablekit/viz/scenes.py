@@ -17,7 +17,8 @@ from numpy.typing import ArrayLike, NDArray
 from cablekit.errors import ViewerError
 from cablekit.robots import CableRobot, example_robot_data_dir, example_robot_urdf, load_robot
 from cablekit.viz.cable_state import heavy_cables
-from cablekit.viz.meshcat_scene import PLATFORM_FRAME, MeshcatViewer
+from cablekit.viz.meshcat_scene import MeshcatViewer
+from cablekit.viz.parts import robot_kind
 
 __all__ = [
     "Trajectory",
@@ -76,7 +77,7 @@ def seed_circle(samples: int = 121) -> Trajectory:
 
 
 def _is_platform(robot: CableRobot) -> bool:
-    return robot.model.existFrame(PLATFORM_FRAME) and robot.joint_names[:3] == ["x", "y", "z"]
+    return robot_kind(robot) == "platform"
 
 
 def platform_scene(

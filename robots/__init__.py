@@ -8,14 +8,19 @@ from cablekit.robots.loader import (
     example_robot_urdf,
     load_robot,
     robot_from_spec,
+    spec_urdf,
 )
+from cablekit.robots.platform import Orientation, PlatformBody
 from cablekit.robots.robot import CableRobot
-from cablekit.robots.spec import Cable, RobotSpec, load_spec, parse_spec
+from cablekit.robots.spec import Cable, RobotKind, RobotSpec, load_spec, parse_spec
 
 __all__ = [
     "BUNDLED_ROBOTS",
     "Cable",
     "CableRobot",
+    "Orientation",
+    "PlatformBody",
+    "RobotKind",
     "RobotSpec",
     "bundled_spec_path",
     "bundled_urdf_path",
@@ -25,4 +30,5 @@ __all__ = [
     "load_spec",
     "parse_spec",
     "robot_from_spec",
+    "spec_urdf",
 ]

@@ -18,6 +18,7 @@ from cablekit.errors import (
     SpecError,
     UnknownRobotError,
 )
+from cablekit.robots.reading import read_text
 from cablekit.robots.robot import CableRobot
 from cablekit.robots.spec import (
     Cable,
@@ -37,6 +38,7 @@ __all__ = [
     "example_robot_urdf",
     "load_robot",
     "robot_from_spec",
+    "spec_urdf",
 ]
 
 #: Names accepted by :func:`load_robot` besides file paths.
@@ -99,20 +101,48 @@ def example_robot_urdf(name: str) -> Path:
     raise UnknownRobotError(name, sorted(_EXAMPLE_ROBOTS))
 
 
-def robot_from_spec(spec: RobotSpec) -> CableRobot:
+def spec_urdf(spec: RobotSpec) -> str:
+    """The URDF text of a spec: generated from its ``[platform]`` table, else its file's text.
+
+    Raises:
+        URDFError: The spec's URDF file cannot be read.
+    """
+    if spec.platform is not None:
+        from cablekit.robots.generate import platform_urdf
+
+        return platform_urdf(spec.platform)
+    assert spec.urdf is not None  # parse_spec requires urdf or [platform]
+    from cablekit.errors import URDFError
+
+    return read_text(spec.urdf, URDFError, "URDF file")
+
+
+def robot_from_spec(spec: RobotSpec, *, urdf_path: Path | None = None) -> CableRobot:
     """Build the robot a parsed spec describes.
 
+    A ``[platform]`` spec's URDF is generated (:func:`spec_urdf`); its robot
+    has ``urdf_path = None`` unless ``urdf_path`` names a file that holds
+    exactly that text (the bundled cdpr6 and cogiro8 do, so placo and other
+    tools that want a file get one).
+
     Errors found only once the model exists (a neutral of the wrong length,
-    an unknown Euler joint, a route through a missing frame) carry the spec
-    file and the line of the offending key or ``[[cables]]`` table.
+    an unknown Euler joint, a route through a missing frame, a ``kind`` the
+    geometry contradicts) carry the spec file and the line of the offending
+    key or ``[[cables]]`` table.
 
     Raises:
         URDFError: The spec's URDF is malformed.
-        SpecError: ``neutral`` or ``euler_joints`` do not fit the model.
+        SpecError: ``neutral``, ``euler_joints`` or ``kind`` do not fit the model.
         FrameNotFoundError: An Euler joint or a route frame is not in the
             model; the message starts with the spec's ``path:line``.
     """
-    model, path = build_model(spec.urdf)
+    if spec.platform is not None:
+        text = spec_urdf(spec)
+        model, _ = build_model(text)
+        path = urdf_path if urdf_path is not None and _holds(urdf_path, text) else None
+    else:
+        assert spec.urdf is not None
+        model, path = build_model(spec.urdf)
     _check_spec_against_model(spec, model)
     try:
         return CableRobot(
@@ -124,6 +154,7 @@ def robot_from_spec(spec: RobotSpec) -> CableRobot:
             euler_joints=spec.euler_joints,
             urdf_path=path,
             hardware=spec.hardware,
+            kind=spec.kind,
         )
     except FrameNotFoundError:
         raise
@@ -134,7 +165,15 @@ def robot_from_spec(spec: RobotSpec) -> CableRobot:
     except ConfigurationError as exc:
         if spec.source is None:
             raise
-        raise SpecError(str(exc), spec.source) from exc
+        line = spec.lines.get("kind") if "kind =" in str(exc) else None
+        raise SpecError(str(exc), spec.source, line) from exc
+
+
+def _holds(path: Path, text: str) -> bool:
+    try:
+        return path.read_text(encoding="utf-8") == text
+    except (OSError, UnicodeDecodeError):
+        return False
 
 
 def _check_spec_against_model(spec: RobotSpec, model: pin.Model) -> None:
@@ -142,7 +181,8 @@ def _check_spec_against_model(spec: RobotSpec, model: pin.Model) -> None:
     source, lines = spec.source, spec.lines
     if spec.neutral is not None and len(spec.neutral) != model.nq:
         raise SpecError(
-            f"neutral has {len(spec.neutral)} values; the model {spec.urdf.name} has "
+            f"neutral has {len(spec.neutral)} values; the model "
+            f"{spec.urdf.name if spec.urdf else spec.name} has "
             f"nq = {model.nq} (joints {', '.join(list(model.names)[1:])})",
             source,
             lines.get("neutral"),
@@ -231,7 +271,8 @@ def load_robot(
     if isinstance(robot, str) and robot in BUNDLED_ROBOTS:
         if cables:
             raise SpecError(f"{robot!r} brings its own cables; pass a URDF to give cables")
-        return robot_from_spec(load_spec(bundled_spec_path(robot), _urdf_dir()))
+        spec = load_spec(bundled_spec_path(robot), _urdf_dir())
+        return robot_from_spec(spec, urdf_path=bundled_urdf_path(robot))
     urdf = isinstance(robot, str) and is_urdf_text(robot)
     path = Path(robot)
     if not urdf and not _is_file(path):

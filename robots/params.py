@@ -10,6 +10,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from cablekit.robots.platform import Orientation, PlatformBody
+
 Vec3 = tuple[float, float, float]
 Mat3 = tuple[Vec3, Vec3, Vec3]
 
@@ -35,6 +37,8 @@ class PlatformParams:
         neutral: Rest configuration [x, y, z, yaw, pitch, roll] [m, rad].
         translation_limit: Bounds on x, y and z [m].
         notes: Where the numbers come from.
+        orientation: The rotation joints after x, y, z (``Orientation.ZYX``:
+            yaw, pitch, roll).
     """
 
     name: str
@@ -51,6 +55,21 @@ class PlatformParams:
     neutral: tuple[float, ...]
     translation_limit: tuple[Vec3, Vec3]
     notes: str = ""
+    orientation: Orientation = Orientation.ZYX
+
+    @property
+    def body(self) -> PlatformBody:
+        """The part of these parameters the URDF is written from."""
+        return PlatformBody(
+            name=self.name,
+            anchors=self.anchors,
+            attachments=self.attachments,
+            mass=self.mass,
+            com=self.com,
+            inertia=self.inertia,
+            translation_limit=self.translation_limit,
+            orientation=self.orientation,
+        )
 
 
 CDPR6 = PlatformParams(

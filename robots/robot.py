@@ -12,7 +12,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from cablekit.errors import ConfigurationError, FrameNotFoundError, GimbalLockError
-from cablekit.robots.spec import Cable, HardwareSpec, check_cables, invalid_gravity
+from cablekit.robots.spec import Cable, HardwareSpec, RobotKind, check_cables, invalid_gravity
 from cablekit.robots.urdf import build_model
 
 __all__ = ["CableRobot", "PlatformGeometry", "RouteSegments", "SpanGeometry", "point_hessians"]
@@ -138,6 +138,8 @@ class CableRobot:
         cables: The cables in spec order.
         urdf_path: The URDF file, or ``None`` for a model built from text.
         hardware: The spec's ``[hardware]`` table (drives and sensors), or ``None``.
+        kind: :attr:`RobotKind.PLATFORM` or :attr:`RobotKind.SERIAL` (a ``str``
+            enum: ``robot.kind == "platform"`` works).
     """
 
     def __init__(
@@ -151,6 +153,7 @@ class CableRobot:
         euler_joints: Sequence[str] = (),
         urdf_path: Path | None = None,
         hardware: HardwareSpec | None = None,
+        kind: RobotKind | str | None = None,
     ) -> None:
         """Wrap ``model`` and check that every cable's route frames exist.
 
@@ -164,11 +167,17 @@ class CableRobot:
                 the pitch at +-pi/2 raise :class:`GimbalLockError`.
             urdf_path: Where the model came from.
             hardware: The rig's drives and sensors (the spec's ``[hardware]``).
+            kind: ``"platform"`` or ``"serial"``; ``None`` derives it from the
+                geometry: ``"platform"`` when every cable is one span from a
+                world-fixed frame to a frame on one moving body
+                (:attr:`is_platform`), else ``"serial"``.
 
         Raises:
             FrameNotFoundError: A route names a frame the model lacks.
             SpecError: Duplicate cable names.
-            ConfigurationError: ``neutral`` or ``euler_joints`` do not fit the model.
+            ConfigurationError: ``neutral`` or ``euler_joints`` do not fit the
+                model, or ``kind`` is unknown or ``"platform"`` for a robot
+                that is not one.
         """
         problem = invalid_gravity(gravity)
         if problem:
@@ -197,6 +206,25 @@ class CableRobot:
         self._derived: dict[Hashable, object] = {}
         self._is_platform: bool | None = None
         self._platform_data: tuple[int, FloatArray, FloatArray] | None = None
+        self.kind = self._check_kind(kind)
+
+    def _check_kind(self, kind: RobotKind | str | None) -> RobotKind:
+        if kind is None:
+            return RobotKind.PLATFORM if self.is_platform else RobotKind.SERIAL
+        try:
+            checked = RobotKind(kind)
+        except ValueError:
+            raise ConfigurationError(
+                f"{self.name}: kind = {kind!r} is invalid; valid: "
+                + ", ".join(repr(k.value) for k in RobotKind)
+            ) from None
+        if checked is RobotKind.PLATFORM and not self.is_platform:
+            raise ConfigurationError(
+                f"{self.name}: kind = 'platform' but the cables are not those of a platform "
+                "(every cable one span from a world-fixed frame to a frame on one moving body); "
+                "valid: 'serial'"
+            )
+        return checked
 
     @classmethod
     def from_urdf(

@@ -30,12 +30,39 @@ A spec is a TOML file::
     [hardware.cables]          # one entry per cable, every cable
     c1 = { bus = "can0", esc = 1, sensor_line = 0, sensor_unit = 1, lead_mm = 1.0, gear = 36.0 }
 
+A platform robot may give its attachment table instead of a URDF; the
+loader generates the URDF (:mod:`cablekit.robots.platform` lists the
+orientation conventions and frame names)::
+
+    name = "ipanema"
+    kind = "platform"          # optional; "platform" or "serial"
+    gravity = 9.81
+
+    [platform]                 # replaces urdf = ...
+    orientation = "zyx"        # "zyx" (yaw, pitch, roll), "xyz" (CASPR) or "none"
+    mass = 10.0                # [kg] > 0
+    com = [0.0, 0.0, 0.5]      # [m] platform frame
+    inertia = [1.0, 1.0, 1.0, 0.0, 0.0, 0.0]   # [kg m^2] 3x3, or ixx, iyy, izz, ixy, ixz, iyz
+    translation_limit = [[-4, -3, 0], [4, 3, 5]]   # [m] optional; default: the box of the
+                                                   # anchors and the origin
+
+    [[cables]]
+    name = "c1"
+    anchor = [-4.0, 3.0, 5.0]          # [m] world; route is anchor_1 -> attach_1
+    attachment = [-0.65, 0.125, 0.25]  # [m] platform frame
+
+``kind`` is optional: a spec without it (and a URDF loaded without a spec)
+gets the kind of its geometry -- ``"platform"`` when every cable is one span
+from a world-fixed frame to a frame on one moving body, else ``"serial"``.
+A spec may say ``"serial"`` of any robot, ``"platform"`` only of such a one.
+
 Cables can also be built in code with :class:`Cable` and passed to
 :func:`cablekit.load_robot`.
 """
 
 from __future__ import annotations
 
+import enum
 import math
 import re
 import sys
@@ -45,6 +72,13 @@ from pathlib import Path
 from typing import Any
 
 from cablekit.errors import SpecError
+from cablekit.robots.platform import (
+    Orientation,
+    PlatformBody,
+    check_inertia,
+    check_vec3,
+    default_translation_limit,
+)
 from cablekit.robots.reading import read_text
 
 if sys.version_info >= (3, 11):
@@ -52,12 +86,22 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover - exercised on Python 3.10 only
     import tomli as tomllib
 
-__all__ = ["Cable", "CableHardware", "HardwareSpec", "RobotSpec", "load_spec", "parse_spec"]
+__all__ = [
+    "Cable",
+    "CableHardware",
+    "HardwareSpec",
+    "RobotKind",
+    "RobotSpec",
+    "load_spec",
+    "parse_spec",
+]
 
 _CABLE_KEYS = ("unit_weight", "ea", "ea_per_tension", "tension_min", "tension_max", "l_drive")
 _TOP_KEYS = (
     "name",
     "urdf",
+    "platform",
+    "kind",
     "num_cables",
     "gravity",
     "neutral",
@@ -66,11 +110,20 @@ _TOP_KEYS = (
     "cables",
     "hardware",
 )
+_PLATFORM_KEYS = ("orientation", "mass", "com", "inertia", "translation_limit")
+_POINT_KEYS = ("anchor", "attachment")
 _HARDWARE_KEYS = ("buses", "bitrate", "sensor_lines", "sensor_baud", "cables")
 _CABLE_HARDWARE_KEYS = ("bus", "esc", "sensor_line", "sensor_unit", "lead_mm", "gear")
 MAX_ESCS_PER_BUS = 8  #: C610 ESC ids 1..8 share one CAN bus
 MAX_UNIT_ID = 247  #: Modbus unit ids 1..247
 _CABLES_HEADER = re.compile(r"^\s*\[\[\s*cables\s*\]\]")
+
+
+class RobotKind(str, enum.Enum):
+    """What a robot is, for the viewer and the solvers: a spec's ``kind``."""
+
+    PLATFORM = "platform"  #: fixed anchors, attachments on one moving body
+    SERIAL = "serial"  #: cables routed along a chain of bodies (an arm)
 
 
 def short_repr(value: object, limit: int = 60) -> str:
@@ -269,25 +322,30 @@ class RobotSpec:
 
     Attributes:
         name: Robot name.
-        urdf: Path of the URDF file.
+        urdf: Path of the URDF file, or ``None`` for a platform table.
         cables: The cables, in spec order.
         gravity: Magnitude of gravity along world -z [m/s^2].
         neutral: Rest configuration, or ``None`` for Pinocchio's neutral.
         euler_joints: Names of a (yaw, pitch, roll) joint triple whose middle
             joint must stay away from +-pi/2, or empty.
         hardware: The ``[hardware]`` table, or ``None``.
+        platform: The ``[platform]`` table with every cable's anchor and
+            attachment (the URDF is generated from it), or ``None``.
+        kind: The spec's ``kind``, or ``None`` (derived from the geometry).
         source: The spec file, when read from one.
         lines: 1-based line of each top-level key (``"neutral"``, ...) and of
             each cable's table (``"cables[0]"``, ...) in ``source``.
     """
 
     name: str
-    urdf: Path
+    urdf: Path | None
     cables: tuple[Cable, ...]
     gravity: float = 9.81
     neutral: tuple[float, ...] | None = None
     euler_joints: tuple[str, ...] = ()
     hardware: HardwareSpec | None = None
+    platform: PlatformBody | None = None
+    kind: RobotKind | None = None
     source: Path | None = field(default=None, compare=False)
     lines: Mapping[str, int] = field(default_factory=dict, compare=False, repr=False)
 
@@ -370,15 +428,43 @@ def parse_spec(
             raise SpecError(f"unknown key {key!r}; valid keys: {', '.join(_TOP_KEYS)}", path, line)
         if line is not None:
             found[key] = line
-    for key in ("name", "urdf", "cables"):
+    for key in ("name", "cables"):
         if key not in raw:
             raise SpecError(f"missing required key {key!r}", path)
+    table = "platform" in raw
+    if table == ("urdf" in raw):
+        both = "both urdf = ... and" if table else "neither urdf = ... nor"
+        raise SpecError(
+            f"the spec has {both} a [platform] table; valid: exactly one of them (a URDF file, "
+            "or a platform robot's attachment table)",
+            path,
+            found.get("urdf") or found.get("platform"),
+        )
+    if table and "euler_joints" in raw:
+        raise SpecError(
+            "euler_joints is derived from [platform] orientation; remove it",
+            path,
+            found.get("euler_joints"),
+        )
     name = raw["name"]
     if not isinstance(name, str) or not name:
         raise SpecError(
             f"name must be a non-empty string, got {short_repr(name)}", path, found.get("name")
         )
-    urdf = _resolve_urdf(raw["urdf"], path, bundled_urdf_dir, found.get("urdf"))
+    kind = None
+    if "kind" in raw:
+        try:
+            kind = RobotKind(raw["kind"])
+        except (ValueError, TypeError):
+            raise SpecError(
+                f"kind = {short_repr(raw['kind'])} is invalid; valid: "
+                + ", ".join(repr(k.value) for k in RobotKind),
+                path,
+                found.get("kind"),
+            ) from None
+    urdf = None
+    if not table:
+        urdf = _resolve_urdf(raw["urdf"], path, bundled_urdf_dir, found.get("urdf"))
     line = found.get("gravity")
     gravity = _number(raw.get("gravity", 9.81), "gravity", path, line)
     problem = invalid_gravity(gravity)
@@ -409,9 +495,20 @@ def parse_spec(
     defaults = raw.get("cable_defaults", {})
     if not isinstance(defaults, Mapping):
         raise SpecError("cable_defaults must be a table", path, found.get("cable_defaults"))
-    cables = _parse_cables(raw["cables"], defaults, lines, path)
+    cables = _parse_cables(raw["cables"], defaults, lines, path, table)
     found.update({f"cables[{i}]": n for i, n in enumerate(lines.cable_headers)})
     _check_count(raw.get("num_cables"), len(cables), path, found.get("num_cables"))
+    platform = None
+    if table:
+        platform = _parse_platform(name, raw["platform"], raw["cables"], lines, path)
+        euler = list(platform.orientation.euler_joints)
+        if kind is RobotKind.SERIAL:
+            raise SpecError(
+                "kind = 'serial' but the spec has a [platform] table; valid: 'platform'",
+                path,
+                found.get("kind"),
+            )
+        kind = RobotKind.PLATFORM
     hardware = None
     if "hardware" in raw:
         hardware = _parse_hardware(raw["hardware"], [c.name for c in cables], lines, path)
@@ -423,9 +520,82 @@ def parse_spec(
         neutral=neutral,
         euler_joints=tuple(euler),
         hardware=hardware,
+        platform=platform,
+        kind=kind,
         source=path,
         lines=found,
     )
+
+
+def _parse_platform(
+    name: str, raw: Any, cables: list[Any], lines: _Lines, path: Path | None
+) -> PlatformBody:
+    """The ``[platform]`` table and every cable's ``anchor`` and ``attachment``."""
+    header = lines.find(r"^\s*\[\s*platform\s*\]")
+
+    def key_line(key: str, start: int | None) -> int | None:
+        return lines.find(rf"^\s*{re.escape(key)}\s*=", start or 1) or start
+
+    if not isinstance(raw, Mapping):
+        raise SpecError("platform must be a table ([platform])", path, header)
+    unknown = [k for k in raw if k not in _PLATFORM_KEYS]
+    if unknown:
+        raise SpecError(
+            f"platform: unknown key {unknown[0]!r}; valid: {', '.join(_PLATFORM_KEYS)}",
+            path,
+            key_line(unknown[0], header),
+        )
+    for key in ("mass", "inertia"):
+        if key not in raw:
+            raise SpecError(
+                f"platform: missing required key {key!r}; valid keys: {', '.join(_PLATFORM_KEYS)}",
+                path,
+                header,
+            )
+    anchors: list[tuple[float, float, float]] = []
+    attachments: list[tuple[float, float, float]] = []
+    for index, entry in enumerate(cables):
+        start = lines.cable(index)
+        cable = entry.get("name", f"cable{index + 1}")
+        for key, into, frame in (
+            ("anchor", anchors, "world"),
+            ("attachment", attachments, "platform"),
+        ):
+            if key not in entry:
+                raise SpecError(
+                    f"cable {cable!r}: missing {key} = [x, y, z] ({frame} frame) [m]; a "
+                    "[platform] spec gives every cable an anchor and an attachment",
+                    path,
+                    start,
+                )
+            try:
+                into.append(check_vec3(entry[key], f"cable {cable!r}: {key}"))
+            except SpecError as exc:
+                raise SpecError(exc.message, path, key_line(key, start)) from None
+    values: dict[str, Any] = {}
+    for key in _PLATFORM_KEYS:
+        if key not in raw:
+            continue
+        try:
+            if key == "com":
+                values[key] = check_vec3(raw[key], "platform.com")
+            elif key == "inertia":
+                values[key] = check_inertia(raw[key])
+            else:
+                values[key] = raw[key]
+        except SpecError as exc:
+            raise SpecError(exc.message, path, key_line(key, header)) from None
+    values.setdefault("com", (0.0, 0.0, 0.0))
+    values.setdefault("translation_limit", default_translation_limit(anchors))
+    values.setdefault("orientation", Orientation.ZYX.value)
+    try:
+        return PlatformBody(
+            name=name, anchors=tuple(anchors), attachments=tuple(attachments), **values
+        )
+    except SpecError as exc:
+        field_name = next((k for k in _PLATFORM_KEYS if f"platform.{k}" in exc.message), None)
+        line = key_line(field_name, header) if field_name else header
+        raise SpecError(exc.message, path, line) from None
 
 
 def _load_toml(text: str, path: Path | None, lines: _Lines) -> dict[str, Any]:
@@ -485,7 +655,7 @@ def _resolve_urdf(value: Any, path: Path | None, bundled: Path | None, line: int
 
 
 def _parse_cables(
-    raw: Any, defaults: Mapping[str, Any], lines: _Lines, path: Path | None
+    raw: Any, defaults: Mapping[str, Any], lines: _Lines, path: Path | None, table: bool = False
 ) -> tuple[Cable, ...]:
     if not isinstance(raw, list) or not raw:
         raise SpecError(
@@ -511,11 +681,13 @@ def _parse_cables(
                 path,
                 line,
             )
-        unknown = [k for k in entry if k not in ("name", "route", *_CABLE_KEYS)]
+        placement = _POINT_KEYS if table else ("route",)
+        unknown = [k for k in entry if k not in ("name", *placement, *_CABLE_KEYS)]
         if unknown:
+            hint = " (a [platform] spec gives anchor and attachment, not route)" if table else ""
             raise SpecError(
-                f"cables[{index}]: unknown key {unknown[0]!r}; valid: name, route, "
-                + ", ".join(_CABLE_KEYS),
+                f"cables[{index}]: unknown key {unknown[0]!r}{hint}; valid: name, "
+                + ", ".join((*placement, *_CABLE_KEYS)),
                 path,
                 lines.find(rf"^\s*{re.escape(unknown[0])}\s*=", line or 1) or line,
             )
@@ -527,7 +699,7 @@ def _parse_cables(
         if name in seen:
             raise SpecError(f"duplicate cable name {name!r}", path, line)
         seen.add(name)
-        route = entry.get("route")
+        route = [f"anchor_{index + 1}", f"attach_{index + 1}"] if table else entry.get("route")
         if not isinstance(route, list):
             raise SpecError(f"cable {name!r}: route must be a list of frame names", path, line)
         values: dict[str, float] = {}

@@ -20,6 +20,8 @@ COMMANDS = (
     "cablekit.commands.plan",
     "cablekit.commands.hw",
     "cablekit.commands.workspace",
+    "cablekit.commands.robot",
+    "cablekit.commands.caspr",
 )
 
 

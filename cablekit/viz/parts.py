@@ -195,12 +195,14 @@ class Scene(NamedTuple):
 
 
 def robot_kind(robot: CableRobot) -> str:
-    """What to draw: ``"platform"``, ``"arm"`` (the arm spec's module frames) or ``"serial"``.
+    """What to draw: ``"platform"``, ``"arm"`` or ``"serial"``.
 
-    A platform robot is one whose cables all end on one moving body moved by
-    one chain of joints (``CableRobot.is_platform``).
+    The robot's kind comes from its spec (``CableRobot.kind``: ``"platform"``
+    or ``"serial"``); a serial robot with the arm spec's module frames
+    (``j1_prox`` ... and a ``tool``) is drawn as the arm, any other as a
+    skeleton of its joints.
     """
-    if robot.is_platform:
+    if robot.kind == "platform":
         return "platform"
     return "arm" if {"j1_prox", "tool"} <= set(robot.frame_names) else "serial"
 

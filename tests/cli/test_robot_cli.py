@@ -1,0 +1,67 @@
+"""``cablekit robot urdf`` and ``cablekit import caspr``."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+import cablekit
+from cablekit.cli import main
+from cablekit.robots import bundled_spec_path, bundled_urdf_path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "robots"))
+from test_caspr_import import _files  # noqa: E402
+
+
+def test_robot_urdf_writes_the_generated_urdf(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "sub" / "cogiro8.urdf"
+    assert main(["robot", "urdf", str(bundled_spec_path("cogiro8")), "--out", str(out)]) == 0
+    assert out.read_text() == bundled_urdf_path("cogiro8").read_text()
+    assert main(["robot", "urdf", "cdpr6"]) == 0
+    assert capsys.readouterr().out.endswith(bundled_urdf_path("cdpr6").read_text())
+
+
+def test_robot_urdf_reports_a_bad_spec(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    spec = tmp_path / "bad.toml"
+    spec.write_text(bundled_spec_path("cdpr6").read_text().replace("mass = 1200.0", "mass = 0"))
+    assert main(["robot", "urdf", str(spec)]) == 2
+    assert "platform.mass = 0 is invalid; valid: [kg] > 0, finite" in capsys.readouterr().err
+
+
+def test_import_caspr_writes_a_spec_and_urdf_that_load(tmp_path: Path) -> None:
+    bodies, cables = _files(tmp_path)
+    out = tmp_path / "out"
+    code = main(["import", "caspr", str(bodies), str(cables), "--cable-set", "original",
+                 "--out", str(out)])  # fmt: skip
+    assert code == 0
+    robot = cablekit.load_robot(out / "Test.toml")
+    assert robot.num_cables == 8 and robot.kind == "platform"
+    from_urdf = cablekit.CableRobot.from_urdf(out / "Test.urdf", robot.cables)
+    q = robot.neutral()
+    assert (from_urdf.cable_lengths(q) == robot.cable_lengths(q)).all()
+
+
+def test_import_caspr_unknown_cable_set_is_a_usage_error(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    bodies, cables = _files(tmp_path)
+    args = ["import", "caspr", str(bodies), str(cables), "--cable-set", "x", "--out", str(tmp_path)]
+    assert main(args) == 2
+    assert "no cable set 'x'; cable sets: 'original', 'other'" in capsys.readouterr().err
+
+
+def test_help_stays_fast() -> None:
+    exe = Path(sys.executable).with_name("cablekit")
+    start = time.perf_counter()
+    subprocess.run([str(exe), "--help"], check=True, capture_output=True, cwd="/")
+    assert time.perf_counter() - start < 0.5  # 0.2 s on an idle machine; CI margin
+    result = subprocess.run(
+        [str(exe), "import", "caspr", "--help"], check=True, capture_output=True, text=True, cwd="/"
+    )
+    assert "SPATIAL_EULER_XYZ" in result.stdout

@@ -15,6 +15,14 @@ current to every drive in the same cycle, latches the fault
 :mod:`logging` (logger ``cablekit.hardware``). Any other exception zeroes
 the drives and is re-raised.
 
+Stop: :meth:`LoopRunner.stop` from any thread ends the run at the next
+cycle's start (status ``STOPPED``), every drive zeroed as at any end.
+
+Observers: ``sinks`` are handed every cycle's sample after the currents
+are sent (:class:`SampleSink`; e.g. the monitor page's ring buffer,
+:class:`~cablekit.hardware.monitor.SampleRing`). :attr:`LoopRunner.cycles`
+and :attr:`LoopRunner.overruns` count the current run live.
+
 E-stop: :meth:`LoopRunner.estop` from any thread sends the zeros itself
 (under the lock the loop sends with, so no later command can follow them);
 SIGINT and SIGTERM (when run from the main thread) request it and the
@@ -36,7 +44,7 @@ import signal
 import sys
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import NamedTuple, Protocol
 
 import numpy as np
@@ -53,6 +61,7 @@ __all__ = [
     "LoopRunner",
     "RunResult",
     "RunStatus",
+    "SampleSink",
 ]
 
 logger = logging.getLogger("cablekit.hardware")
@@ -66,6 +75,16 @@ class Controller(Protocol):
 
     def __call__(self, t: float, measurements: Measurements) -> ArrayLike:
         """One current per cable [A], in the rig's cable order."""
+        ...
+
+
+class SampleSink(Protocol):
+    """What the runner hands each cycle's sample to (cheap: it runs inside the cycle)."""
+
+    def write(
+        self, cycle: int, t: float, measurements: Measurements, sent: NDArray[np.float64]
+    ) -> None:
+        """The cycle, its start since the run's start [s], its measurements, the currents [A]."""
         ...
 
 
@@ -111,6 +130,7 @@ class RunStatus(enum.Enum):
     DONE = "done"  #: the duration ran out
     FAULT = "fault"  #: the watchdog latched a fault; every drive was zeroed
     ESTOP = "estop"  #: an e-stop (API, SIGINT, SIGTERM); every drive was zeroed
+    STOPPED = "stopped"  #: :meth:`LoopRunner.stop`; every drive was zeroed
 
 
 class RunResult(NamedTuple):
@@ -160,6 +180,7 @@ class LoopRunner:
         rate_hz: Loop rate [Hz], 0 < rate <= 1000, at most ``rig.rate_hz``
             (the rate its buses were checked for).
         telemetry: Where decoded samples (and the raw CAN traffic) go, or ``None``.
+        sinks: Also handed every cycle's sample (:class:`SampleSink`).
         home: Home every drive at the first cycle.
         handle_signals: Turn SIGINT/SIGTERM into an e-stop while running (main thread only).
         disable_gc: Keep Python's cyclic garbage collector off while running
@@ -177,6 +198,7 @@ class LoopRunner:
         rate_hz: float = 500.0,
         *,
         telemetry: Telemetry | None = None,
+        sinks: Sequence[SampleSink] = (),
         home: bool = True,
         handle_signals: bool = True,
         disable_gc: bool = True,
@@ -195,6 +217,7 @@ class LoopRunner:
         self.rate_hz = float(rate_hz)
         self.period = 1.0 / self.rate_hz
         self.telemetry = telemetry
+        self.sinks = tuple(sinks)
         self.home = home
         self.handle_signals = handle_signals
         self.disable_gc = disable_gc
@@ -204,6 +227,14 @@ class LoopRunner:
         self._estop_reason = ""
         self._zeroed_at: float | None = None
         self._loop_thread: threading.Thread | None = None
+        self._stop_requested = False
+        self.cycles = 0  #: cycles of the current (or last) run so far [-]
+        self.overruns = 0  #: its overruns so far [-]
+
+    def stop(self) -> None:
+        """End the run at the next cycle's start, every drive zeroed (any thread; idempotent)."""
+        self._stop_requested = True
+        self._wake.set()
 
     def estop(self, reason: str = "API") -> None:
         """Zero every drive now and end the run (safe from any thread; idempotent)."""
@@ -268,7 +299,7 @@ class LoopRunner:
         remaining = deadline - time.perf_counter()
         if remaining > SPIN:
             self._wake.wait(remaining - SPIN)
-        while time.perf_counter() < deadline and self._estop_at is None:
+        while time.perf_counter() < deadline and not self._wake.is_set():
             pass
 
     def _run(self, cycles: int) -> RunResult:
@@ -278,6 +309,7 @@ class LoopRunner:
         fault: HardwareError | None = None
         zero_latency: float | None = None
         status = RunStatus.DONE
+        self.cycles = self.overruns = 0
         start = time.perf_counter()
         deadline = start
         try:
@@ -287,10 +319,14 @@ class LoopRunner:
                 if self._estop_at is not None:
                     status = RunStatus.ESTOP
                     break
+                if self._stop_requested:
+                    status = RunStatus.STOPPED
+                    break
                 starts[k] = now
-                done = k + 1
+                done = self.cycles = k + 1
                 if now - deadline >= period:
                     overruns += 1
+                    self.overruns = overruns
                     deadline = now
                 deadline += period
                 try:
@@ -319,6 +355,8 @@ class LoopRunner:
                     break
                 if self.telemetry is not None:
                     self.telemetry.write(k, now - start, measurements, sent)
+                for sink in self.sinks:
+                    sink.write(k, now - start, measurements, sent)
         except BaseException:
             with self._lock:
                 self._zero()

@@ -6,6 +6,14 @@ speed answers a small current in its direction, the encoder turns that way,
 and the drives are left at zero current. ``hw monitor`` prints the decoded
 feedback (angle, rpm, current, travel) without sending anything.
 
+``hw monitor --serve`` runs the whole rig of ``--robot`` instead (emulated
+by default) under a :class:`~cablekit.hardware.LoopRunner` holding
+``--tension`` and serves the live monitor page
+(:mod:`cablekit.hardware.monitor`, a Bokeh server on 127.0.0.1 by default):
+plots of every cable's travel, speed, current and tension, the drives, the
+loop's statistics, the bus load, and Start / Stop / E-STOP. Ctrl-C or
+SIGTERM e-stops and ends it; so does ``--duration``.
+
 By default both run against the C610 emulator on a python-can ``virtual``
 bus (no hardware needed). ``--interface socketcan --channel can0`` talks to
 real drives (the bus at 1 Mbit/s, set up with ``ip link``); the selftest
@@ -53,6 +61,7 @@ DT = 1e-3  #: [s] the drives' feedback period
 MAX_SELFTEST = 3600.0  #: [s] longest ``--duration`` of ``hw selftest``
 MAX_MONITOR = 86400.0  #: [s] longest ``--duration`` of ``hw monitor``
 MAX_RATE = 1.0 / DT  #: [lines/s] ``hw monitor --rate``: at most one line per feedback sample
+MONITOR_DURATION = 1.0  #: [s] default ``--duration`` of ``hw monitor`` (printing)
 _channels = itertools.count()
 
 
@@ -278,6 +287,10 @@ def _run_selftest(args: argparse.Namespace) -> int:
 def _run_monitor(args: argparse.Namespace) -> int:
     from cablekit.hardware.c610 import MAX_CURRENT
 
+    if args.serve:
+        return _serve(args)
+    if args.duration is None:
+        args.duration = MONITOR_DURATION
     finite(args.duration, "--duration", f"0 < s <= {MAX_MONITOR:g} s", 0.0, MAX_MONITOR)
     finite(args.rate, "--rate", f"0 < lines/s <= {MAX_RATE:g}", 0.0, MAX_RATE)
     if not abs(args.current) <= MAX_CURRENT:
@@ -304,6 +317,79 @@ def _run_monitor(args: argparse.Namespace) -> int:
         elapsed = time.monotonic() - start
     print(f"{samples} feedback samples from {len(args.esc)} ESC(s) in {elapsed:.2f} s")
     return 0
+
+
+def _serve(args: argparse.Namespace) -> int:
+    """``hw monitor --serve``: the rig under a loop runner and the live page until the end."""
+    from cablekit.hardware import HoldTension, Rig
+    from cablekit.hardware.monitor import INSTALL_HINT, Monitor, make_server
+    from cablekit.hardware.runner import MAX_RATE as MAX_LOOP_RATE
+
+    duration = MAX_MONITOR if args.duration is None else args.duration
+    finite(duration, "--duration", f"0 < s <= {MAX_MONITOR:g} s", 0.0, MAX_MONITOR)
+    finite(args.loop_rate, "--loop-rate", f"0 < Hz <= {MAX_LOOP_RATE:g}", 0.0, MAX_LOOP_RATE)
+    if not 0 <= args.port <= 65535:
+        raise HardwareError(f"--port {args.port}; valid: 0..65535 (0: any free port)")
+    try:
+        from tornado.ioloop import IOLoop
+    except ImportError:
+        raise HardwareError(INSTALL_HINT) from None
+    options: dict = {"rate_hz": args.loop_rate}
+    if args.interface != "virtual":
+        options.update(can_interface=args.interface, serial=args.serial)
+    with Rig.from_spec(args.robot, **options) as rig:
+        for poller in rig.pollers:
+            poller.wait_ready(5.0)
+        monitor = Monitor(rig, HoldTension(args.tension), args.loop_rate, run_for=duration)
+        loop = IOLoop(make_current=False)
+        servers = []
+
+        async def begin() -> None:
+            server = make_server(monitor, args.port, args.address, io_loop=loop)
+            servers.append(server)
+            print(
+                f"monitor of {rig.name} ({len(rig.cables)} cables, {args.loop_rate:g} Hz) at "
+                f"http://{args.address}:{server.port}/ for {duration:g} s; Ctrl-C e-stops",
+                flush=True,
+            )
+            if args.start:
+                monitor.start()
+            loop.call_later(duration, loop.stop)
+
+        def on_signal(signum: int, frame: object) -> None:
+            monitor.estop(signal.Signals(signum).name)
+            loop.add_callback_from_signal(loop.stop)
+
+        in_main = threading.current_thread() is threading.main_thread()
+        previous = {}
+        if in_main:
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                previous[sig] = signal.signal(sig, on_signal)
+        try:
+            loop.run_sync(begin)
+            loop.start()
+        finally:
+            for sig, handler in previous.items():
+                signal.signal(sig, handler)
+            for server in servers:
+                server.stop()
+            monitor.close()
+            loop.close(all_fds=True)
+        state = monitor.state()
+    result = state.result
+    summary = f"monitor: {state.status}"
+    if result is not None:
+        summary += (
+            f", {result.cycles} cycles, period p50 {result.period_p50 * 1e3:.3f} ms, "
+            f"p99 {result.period_p99 * 1e3:.3f} ms, {result.overruns} overruns, "
+            f"{result.missed_feedback} missed feedback"
+        )
+        if result.estop_latency is not None:
+            summary += f", e-stop latency {result.estop_latency * 1e3:.3f} ms"
+        if result.fault:
+            summary += f", fault: {result.fault}"
+    print(summary)
+    return 1 if state.fault or monitor.error is not None else 0
 
 
 def _run_budget(args: argparse.Namespace) -> int:
@@ -469,15 +555,21 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     rep.set_defaults(run=_run_replay)
     mon = sub.add_parser(
         "monitor",
-        help="print decoded feedback (angle, rpm, current, travel); sends nothing",
-        description="Print the drives' decoded feedback at --rate lines per second.",
+        help="print decoded feedback (angle, rpm, current, travel); sends nothing; "
+        "--serve: the live monitor page of the whole rig",
+        description="Print the drives' decoded feedback at --rate lines per second. With "
+        "--serve: run the rig of --robot (emulated by default) holding --tension and serve "
+        "a live page (Bokeh, local resources only) with the cables' travel, speed, current "
+        "and tension, the drives, the loop statistics, the bus load and Start / Stop / E-STOP "
+        "buttons. The page can drive the rig: it listens on 127.0.0.1 unless --address says "
+        "otherwise.",
     )
     _bus_options(mon)
     mon.add_argument(
         "--duration",
         type=float,
-        default=1.0,
-        help=f"how long [s] (default 1, at most {MAX_MONITOR:g})",
+        default=None,
+        help=f"how long [s] (default 1; --serve: until Ctrl-C; at most {MAX_MONITOR:g})",
     )
     mon.add_argument(
         "--rate",
@@ -490,6 +582,35 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         type=float,
         default=0.0,
         help="current the emulated motors run at [A] (virtual only; default 0)",
+    )
+    mon.add_argument(
+        "--serve", action="store_true", help="serve the live monitor page of the whole rig"
+    )
+    mon.add_argument(
+        "--port", type=int, default=5006, help="--serve: TCP port (default 5006; 0: any free)"
+    )
+    mon.add_argument(
+        "--address", default="127.0.0.1", help="--serve: address to listen on (default loopback)"
+    )
+    mon.add_argument("--robot", default="arm8", help="--serve: robot whose rig runs (default arm8)")
+    mon.add_argument(
+        "--loop-rate",
+        type=float,
+        default=500.0,
+        help="--serve: loop rate [Hz] (default 500, at most 1000)",
+    )
+    mon.add_argument(
+        "--tension", type=float, default=5.0, help="--serve: tension the loop holds [N] (default 5)"
+    )
+    mon.add_argument(
+        "--start",
+        action="store_true",
+        help="--serve: start the loop at once (else: the page's Start)",
+    )
+    mon.add_argument(
+        "--serial",
+        default=None,
+        help="--serve with --interface socketcan: the RS485 port of the sensors",
     )
     mon.set_defaults(run=_run_monitor)
     bud = sub.add_parser(

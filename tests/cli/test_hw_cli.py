@@ -159,3 +159,117 @@ def test_hw_help_lists_budget(capsys: pytest.CaptureFixture[str]) -> None:
     with pytest.raises(SystemExit):
         main(["hw", "--help"])
     assert "budget" in capsys.readouterr().out
+
+
+# -- the whole rig: selftest --json, replay, monitor --serve -------------------------
+
+
+def _frame_bits(data_bytes: int, stuffed: bool) -> int:
+    """Standard CAN data frame: 47 bits of overhead + 8 per byte, worst-case stuffing added."""
+    bits = 47 + 8 * data_bytes
+    return bits + ((34 + 8 * data_bytes - 1) // 4 if stuffed else 0)
+
+
+def test_selftest_json_writes_every_field(tmp_path) -> None:
+    import json
+
+    out = tmp_path / "selftest.json"
+    assert main(["hw", "selftest", "--json", str(out)]) == 0
+    report = json.loads(out.read_text())
+    for key in (
+        "motors", "buses", "cycles", "period_ms", "period_p50_ms", "period_jitter_p99_ms",
+        "overruns", "missed_feedback", "estop_latency_ms", "bus_load", "sensor_rate_hz",
+    ):  # fmt: skip
+        assert key in report, key
+    assert report["motors"] == 12 and report["buses"] == 2
+    assert report["period_ms"] == 2.0
+    assert 0.9 * 1000 <= report["cycles"] <= 1001  # 2 s at 500 Hz, then the e-stop
+    assert abs(report["period_p50_ms"] - 2.0) < 0.05
+    assert 0 <= report["period_jitter_p99_ms"] < 2.0  # generous: the machine is shared
+    assert 0 <= report["overruns"] < 0.05 * report["cycles"]
+    assert report["missed_feedback"] == 0
+    assert 0 < report["estop_latency_ms"] < report["period_ms"]
+    assert report["status"] == "estop" and report["fault"] is None
+    # 6 drives' feedback at 1 kHz + the two command frames at 500 Hz, 8 data bytes each
+    nominal = (6 * 1000 + 2 * 500) * _frame_bits(8, False) / 1e6
+    assert set(report["bus_load"]) == {"can0", "can1"}
+    for load in report["bus_load"].values():
+        assert abs(load - nominal) < 0.02 * nominal
+    assert report["bus_load"]["can0"] == pytest.approx(0.777, abs=1e-3)
+    # 6 sensors per 115 200-baud line, 2-register reads: (8 + 9 + 2 x 3.5) x 11 bits each
+    read = (8 + 9 + 2 * 3.5) * 11 / 115200
+    per_sensor = 1 / (6 * read)  # 72.7 Hz
+    assert len(report["sensor_rate_hz"]) == 12
+    for cable, rate in report["sensor_rate_hz"].items():
+        assert 0.5 * per_sensor < rate < 1.05 * per_sensor, (cable, rate)
+
+
+def test_replay_prints_the_decoded_can_columns(
+    tmp_path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import numpy as np
+
+    from cablekit.hardware import HoldTension, LoopRunner, Rig, RunStatus, Telemetry
+    from cablekit.hardware.telemetry import CAN_QUANTITIES
+
+    # replay is under test, not the sensors' timing on a shared machine: generous ages
+    with Rig.from_spec("arm8", sensor_timeout=0.1, sensor_age_margin=10) as rig:
+        for poller in rig.pollers:
+            poller.wait_ready(5.0)
+        with Telemetry(rig, tmp_path / "run") as telemetry:
+            result = LoopRunner(
+                rig, HoldTension(5.0), 500.0, telemetry=telemetry, handle_signals=False
+            ).run(0.3)
+        cables = rig.cables
+    assert result.status is RunStatus.DONE
+    decoded = np.genfromtxt(tmp_path / "run" / "decoded.csv", delimiter=",", names=True)
+    out = tmp_path / "replayed.csv"
+    raw = sorted(str(p) for p in (tmp_path / "run").glob("raw-*.blf"))
+    assert len(raw) == 2
+    assert main(["hw", "replay", *raw, "--out", str(out)]) == 0
+    assert main(["hw", "replay", str(tmp_path / "run")]) == 0  # the folder, to stdout
+    assert capsys.readouterr().out.splitlines() == out.read_text().splitlines()
+    replayed = np.genfromtxt(out, delimiter=",", names=True)
+    expected = ["cycle"] + [f"{c}_{q}" for c in cables for q in CAN_QUANTITIES]
+    assert list(replayed.dtype.names) == expected
+    assert len(replayed) == len(decoded) == result.cycles
+    for name in expected:
+        tol = 5e-4 if name.endswith("_command") else 0.0  # commands come back in whole mA
+        assert np.allclose(replayed[name], decoded[name], rtol=0, atol=tol), name
+
+
+def test_monitor_serve_serves_the_page_and_ends(capsys: pytest.CaptureFixture[str]) -> None:
+    import threading
+    import time
+    import urllib.request
+
+    from cablekit.hardware.monitor import _free_port
+
+    port = _free_port("127.0.0.1")
+    codes = []
+    argv = ["hw", "monitor", "--serve", "--port", str(port), "--duration", "3"]
+    thread = threading.Thread(target=lambda: codes.append(main(argv)))
+    thread.start()
+    html = ""
+    deadline = time.monotonic() + 30
+    while not html and time.monotonic() < deadline:
+        try:
+            html = urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=5).read().decode()
+        except OSError:
+            time.sleep(0.1)
+    thread.join(60)
+    assert codes == [0]
+    assert "cablekit monitor: arm8" in html
+    assert re.findall(r"<script[^>]*\ssrc=\"/static/js/bokeh", html)
+    assert not re.search(r"(src|href)=\"(https?:)?//", html)
+    out = capsys.readouterr().out
+    assert f"at http://127.0.0.1:{port}/ for 3 s" in out
+    assert re.search(r"^monitor: idle$", out, re.M), out  # nobody pressed Start
+
+
+def test_monitor_serve_help(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit):
+        main(["hw", "monitor", "--help"])
+    out = capsys.readouterr().out
+    for option in ("--serve", "--port", "--address", "--loop-rate", "--start"):
+        assert option in out

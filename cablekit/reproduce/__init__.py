@@ -32,6 +32,10 @@ STUDIES: dict[str, Study] = {
     "forward": Study(
         "cablekit.reproduce.forward", "pose from cable lengths (FK) and open-loop simulation"
     ),
+    "workspace": Study(
+        "cablekit.reproduce.workspace",
+        "issue 14: wrench-feasible workspace, straight vs catenary (cogiro8, cdpr6)",
+    ),
     "scenes": Study("cablekit.reproduce.scenes", "meshcat scenes of every robot (static HTML)"),
 }
 

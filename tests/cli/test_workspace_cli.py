@@ -209,3 +209,41 @@ def test_a_store_of_another_run_is_refused(tmp_path, capsys):
     assert run_cli(tmp_path, "--chunk", "500") == 0
     assert run_cli(tmp_path, "--chunk", "400") == 2
     assert "holds another run" in capsys.readouterr().err
+
+
+def cloud_positions(page):
+    """Positions ``(n, 3)`` of the meshcat point cloud of a page (the study test's helper)."""
+    import umsgpack
+
+    from cablekit.viz.static_html import read_embedded
+
+    (scene,) = read_embedded(page)
+    found = []
+    for command in scene.commands:
+        data = umsgpack.unpackb(command)
+        if data["type"] == "set_object" and data["object"]["object"]["type"] == "Points":
+            array = data["object"]["geometries"][0]["data"]["attributes"]["position"]["array"]
+            found.append(np.frombuffer(array.data, np.float32).reshape(-1, 3))
+    assert len(found) == 1
+    return found[0]
+
+
+def test_cloud_writes_one_point_per_pose(tmp_path, capsys):
+    assert run_cli(tmp_path, "--chunk", "300", "--cloud") == 0
+    poses = np.asarray(store(tmp_path)["poses"][:])
+    points = cloud_positions((tmp_path / "workspace_cloud.html").read_text())
+    np.testing.assert_allclose(points, poses[:, :3], atol=1e-6)
+    assert "workspace_cloud.html" in capsys.readouterr().out
+
+
+def test_cloud_subsamples_a_large_grid_and_says_so(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(ws_cmd, "MAX_CLOUD_POINTS", 100)
+    assert run_cli(tmp_path, "--chunk", "128", "--cloud") == 0
+    poses = np.asarray(store(tmp_path)["poses"][:])
+    stride = 9  # ceil(825 / 100)
+    points = cloud_positions((tmp_path / "workspace_cloud.html").read_text())
+    np.testing.assert_allclose(points, poses[::stride, :3], atol=1e-6)
+    assert len(points) == 92 <= 100
+    page = (tmp_path / "workspace_cloud.html").read_text()
+    assert "every 9-th of 825 poses" in page
+    assert "every 9-th pose of 825" in capsys.readouterr().out

@@ -1,8 +1,10 @@
 """The ``cablekit`` command line; subcommands live in :mod:`cablekit.commands`.
 
-Exit codes: 0 success; 1 a check or a limit failed (``hw selftest``, ``plan
-arm``); 2 bad input or a failure reading or writing a file (one line
-``cablekit: error: ...`` on stderr, argparse's usage errors too); 130
+Exit codes: 0 success; 1 a failed run: a check or a limit failed (``hw
+selftest``, ``plan arm``), the hardware or a numerical solver failed, or an
+internal error; 2 a usage error: bad options or input, a file that cannot be
+read or written (one line ``cablekit: error: ...`` on stderr, argparse's
+usage errors too; the error's ``exit_code`` says which); 130
 interrupted (Ctrl-C, one line ``cablekit: interrupted``); 141 (128 + SIGPIPE,
 as a shell reports a command killed by the signal) when the reader of stdout
 went away (``cablekit hw monitor | head -1``), silently. ``-v``/``--verbose``
@@ -27,6 +29,7 @@ from cablekit.commands import COMMANDS, describe
 
 __all__ = [
     "EXIT_ERROR",
+    "EXIT_FAILED",
     "EXIT_INTERRUPTED",
     "EXIT_PIPE",
     "build_parser",
@@ -34,6 +37,7 @@ __all__ = [
     "main",
 ]
 
+EXIT_FAILED = 1  #: a run that started and failed (hardware, solver, internal error)
 EXIT_ERROR = 2  #: bad input, unreadable or unwritable file
 EXIT_INTERRUPTED = 130  #: Ctrl-C (128 + SIGINT)
 EXIT_PIPE = 141  #: stdout closed by its reader (128 + SIGPIPE)
@@ -44,8 +48,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="cablekit",
         description="Model, analyse and drive cable-driven robots on Pinocchio.",
-        epilog="exit codes: 0 ok, 1 a check failed, 2 bad input or file error, "
-        "130 interrupted, 141 stdout closed",
+        epilog="exit codes: 0 ok, 1 a failed run (a check, the hardware, a solver), "
+        "2 a usage error (options, input, files), 130 interrupted, 141 stdout closed",
     )
     parser.add_argument(
         "--version", action="version", version=f"cablekit {_version()}", help="print the version"
@@ -102,6 +106,17 @@ def configure_logging(verbose: int, quiet: bool) -> None:
     logger.setLevel(level)
 
 
+def exit_code(exc: BaseException) -> int:
+    """2 for bad input (cablekit's input errors, file errors), 1 for a failed run."""
+    from cablekit.errors import CablekitError
+
+    if isinstance(exc, CablekitError):
+        return int(exc.exit_code)
+    if isinstance(exc, (OSError, UnicodeDecodeError)):
+        return EXIT_ERROR  # a path that cannot be read or written
+    return EXIT_FAILED  # an internal error
+
+
 def _check_numbers(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
     """Refuse a number option whose value argparse did not convert (``--x=--`` gives [])."""
     actions = list(parser._actions)
@@ -156,7 +171,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.verbose:
             traceback.print_exc()
         print(f"cablekit: error: {describe(exc)}", file=sys.stderr)
-        return EXIT_ERROR
+        return exit_code(exc)
 
 
 if __name__ == "__main__":

@@ -9,6 +9,7 @@ from __future__ import annotations
 import difflib
 from collections.abc import Iterable, Sequence
 from pathlib import Path
+from typing import ClassVar
 
 __all__ = [
     "CablekitError",
@@ -42,7 +43,14 @@ class CablekitWarning(UserWarning):
 
 
 class CablekitError(Exception):
-    """Root of every exception raised by cablekit."""
+    """Root of every exception raised by cablekit.
+
+    ``exit_code`` is what the command line exits with when the error ends a
+    command: 2 for bad input (the default: a value, a file, an option), 1
+    for a run that started and failed (hardware, a numerical solver).
+    """
+
+    exit_code: ClassVar[int] = 2
 
 
 def close_matches(name: str, candidates: Iterable[str], n: int = 5) -> list[str]:
@@ -176,10 +184,14 @@ class CableModelError(CablekitError, ValueError):
 class SolverError(CablekitError, RuntimeError):
     """A third-party numerical solver (OSQP, LAPACK) failed; the message says which and why.
 
+    A failed run (exit code 1).
+
     Attributes:
         solver: The solver's name (``"osqp"``, ...).
         status: The solver's own status or error text.
     """
+
+    exit_code: ClassVar[int] = 1
 
     def __init__(self, message: str, solver: str = "", status: str = "") -> None:
         self.solver = solver
@@ -233,11 +245,15 @@ class ViewerError(_LocatedError):
 
 
 class HardwareError(CablekitError):
-    """A failure talking to motors or sensors."""
+    """A failure talking to motors or sensors (a failed run: exit code 1)."""
+
+    exit_code: ClassVar[int] = 1
 
 
 class CommandRangeError(HardwareError, ValueError):
-    """A motor command outside what the drive accepts (or NaN)."""
+    """A motor command outside what the drive accepts (or NaN): bad input, exit code 2."""
+
+    exit_code: ClassVar[int] = 2
 
     def __init__(self, name: str, value: object, valid: str) -> None:
         self.name = name

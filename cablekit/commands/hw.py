@@ -46,7 +46,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, NamedTuple
 
 from cablekit.commands import finite
-from cablekit.errors import HardwareError
+from cablekit.errors import CablekitError, HardwareError
 
 if TYPE_CHECKING:
     import can
@@ -104,11 +104,11 @@ def open_drives(interface: str, channel: str | None, esc_ids: Sequence[int]) -> 
             emulator = C610Emulator(drives, esc_ids)
         elif interface == "socketcan":
             if not channel:
-                raise HardwareError("--interface socketcan needs --channel (e.g. can0)")
+                raise CablekitError("--interface socketcan needs --channel (e.g. can0)")
             host = can.Bus(interface="socketcan", channel=channel)
             buses.append(host)
         else:
-            raise HardwareError(f"unknown interface {interface!r}; valid: {', '.join(INTERFACES)}")
+            raise CablekitError(f"unknown interface {interface!r}; valid: {', '.join(INTERFACES)}")
     except (OSError, can.CanError) as exc:
         for bus in buses:
             bus.shutdown()
@@ -154,9 +154,9 @@ def selftest(drives: Drives, current: float = 0.5, duration: float = 0.2) -> lis
     from cablekit.hardware.c610 import MAX_CURRENT
 
     if not 0 < current <= MAX_CURRENT:
-        raise HardwareError(f"test current {current!r} A; valid: 0 < current <= {MAX_CURRENT:g}")
+        raise CablekitError(f"test current {current!r} A; valid: 0 < current <= {MAX_CURRENT:g}")
     if not 0 < duration <= MAX_SELFTEST:
-        raise HardwareError(
+        raise CablekitError(
             f"--duration {duration!r} s is not valid; valid: 0 < duration <= {MAX_SELFTEST:g} s"
         )
     motors, tick = drives.motors, drives.tick
@@ -294,9 +294,9 @@ def _run_monitor(args: argparse.Namespace) -> int:
     finite(args.duration, "--duration", f"0 < s <= {MAX_MONITOR:g} s", 0.0, MAX_MONITOR)
     finite(args.rate, "--rate", f"0 < lines/s <= {MAX_RATE:g}", 0.0, MAX_RATE)
     if not abs(args.current) <= MAX_CURRENT:
-        raise HardwareError(f"--current {args.current!r} A; valid: -10..10 A")
+        raise CablekitError(f"--current {args.current!r} A; valid: -10..10 A")
     if args.current and args.interface != "virtual":
-        raise HardwareError("--current drives the emulated motors only (--interface virtual)")
+        raise CablekitError("--current drives the emulated motors only (--interface virtual)")
     every = max(1, int(round(1.0 / (args.rate * DT))))
     samples = int(math.ceil(args.duration / DT))
     with open_drives(args.interface, args.channel, args.esc) as drives:
@@ -329,7 +329,7 @@ def _serve(args: argparse.Namespace) -> int:
     finite(duration, "--duration", f"0 < s <= {MAX_MONITOR:g} s", 0.0, MAX_MONITOR)
     finite(args.loop_rate, "--loop-rate", f"0 < Hz <= {MAX_LOOP_RATE:g}", 0.0, MAX_LOOP_RATE)
     if not 0 <= args.port <= 65535:
-        raise HardwareError(f"--port {args.port}; valid: 0..65535 (0: any free port)")
+        raise CablekitError(f"--port {args.port}; valid: 0..65535 (0: any free port)")
     try:
         from tornado.ioloop import IOLoop
     except ImportError:
@@ -459,7 +459,7 @@ def _run_replay(args: argparse.Namespace) -> int:
 
     hardware = load_robot(args.robot).hardware
     if hardware is None:
-        raise HardwareError(f"robot {args.robot!r} has no [hardware] table")
+        raise CablekitError(f"robot {args.robot!r} has no [hardware] table")
     columns, table = replay(raw_logs(args.files), hardware)
     out = args.out.open("w", newline="") if args.out else sys.stdout
     try:

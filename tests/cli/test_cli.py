@@ -145,3 +145,25 @@ def test_version_and_log_levels(capsys) -> None:
     for h in [h for h in logger.handlers if type(h).__name__ == "_Stderr"]:
         logger.removeHandler(h)
     logger.setLevel(logging.NOTSET)
+
+
+def test_exit_codes_tell_a_usage_error_from_a_failed_run() -> None:
+    """2: bad options, input or files; 1: the run started and failed (hardware, solver, bug)."""
+    from cablekit import errors
+    from cablekit.cli import EXIT_ERROR, EXIT_FAILED, exit_code
+
+    usage = [
+        errors.ConfigurationError("q has NaN"),
+        errors.SpecError("bad spec"),
+        errors.CommandRangeError("current", 11.0, "-10..10 A"),
+        FileNotFoundError(2, "No such file", "x.csv"),
+        errors.CablekitError("--duration 0"),
+    ]
+    failed = [
+        errors.HardwareError("ESC 3 silent"),
+        errors.HardwareTimeout("sensor", [2], 0.02),
+        errors.SolverError("osqp failed", solver="osqp"),
+        RuntimeError("a bug"),
+    ]
+    assert [exit_code(e) for e in usage] == [EXIT_ERROR] * len(usage) == [2] * len(usage)
+    assert [exit_code(e) for e in failed] == [EXIT_FAILED] * len(failed) == [1] * len(failed)

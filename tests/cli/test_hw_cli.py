@@ -74,7 +74,8 @@ def test_selftest_fails_when_an_esc_is_silent() -> None:
 
 
 def test_socketcan_without_a_bus_is_a_clean_error(capsys: pytest.CaptureFixture[str]) -> None:
-    assert main(["hw", "selftest", "--interface", "socketcan", "--channel", "nosuchcan9"]) == 2
+    # the run failed (no such device): 1; a missing option is a usage error: 2
+    assert main(["hw", "selftest", "--interface", "socketcan", "--channel", "nosuchcan9"]) == 1
     assert "cablekit: error: cannot open socketcan channel 'nosuchcan9'" in capsys.readouterr().err
     assert main(["hw", "monitor", "--interface", "socketcan"]) == 2
     assert "needs --channel" in capsys.readouterr().err

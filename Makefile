@@ -41,7 +41,7 @@ fuzz: install
 	HYPOTHESIS_PROFILE=fuzz $(BIN)/pytest -q
 
 bench: install
-	$(BIN)/python benchmarks/run_all.py
+	$(BIN)/cablekit bench
 
 # The documentation site into site/ (warnings are errors).
 docs: install

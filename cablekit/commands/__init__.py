@@ -20,6 +20,7 @@ COMMANDS = (
     "cablekit.commands.plan",
     "cablekit.commands.hw",
     "cablekit.commands.workspace",
+    "cablekit.commands.bench",
     "cablekit.commands.robot",
     "cablekit.commands.caspr",
 )

@@ -13,13 +13,20 @@ from __future__ import annotations
 import math
 import operator
 from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
 
-from cablekit.errors import ArgumentError, CablekitError, WorkTooLargeError
+from cablekit.errors import ArgumentError, CablekitError, TensionBoundsError, WorkTooLargeError
+
+if TYPE_CHECKING:
+    from numpy.typing import NDArray
+
+    from cablekit.robots import CableRobot
 
 __all__ = [
     "MAX_WORK_BYTES",
     "MAX_WORK_SAMPLES",
     "check_work",
+    "tension_bounds",
     "finite",
     "iterations",
     "nonnegative",
@@ -154,3 +161,48 @@ def check_work(
         memory=memory,
         context=what,
     )
+
+
+def tension_bounds(
+    robot: CableRobot, bounds: tuple[Any, Any] | None, *, finite_max: bool = False
+) -> tuple[NDArray[Any], NDArray[Any]]:
+    """``(t_min, t_max)`` as two ``(m,)`` arrays [N]; ``None``: the robot's own bounds.
+
+    Each bound is a number or one per cable; valid: 0 <= t_min <= t_max, t_min
+    finite (and t_max finite with ``finite_max``).
+
+    Raises:
+        TensionBoundsError: Not two numbers or two ``(m,)`` sequences, or a
+            cable whose bounds are not valid (the message names it).
+    """
+    import numpy as np
+
+    if bounds is None:
+        return robot.tension_bounds
+    m = robot.num_cables
+    try:
+        lo = np.broadcast_to(np.asarray(bounds[0], dtype=float), (m,)).copy()
+        hi = np.broadcast_to(np.asarray(bounds[1], dtype=float), (m,)).copy()
+    except (TypeError, ValueError, IndexError):
+        raise TensionBoundsError(
+            f"{robot.name}: tension_bounds must be (t_min, t_max), each a number or {m} numbers "
+            f"[N]; got {bounds!r}"
+        ) from None
+    bad = np.isnan(lo) | np.isnan(hi) | (lo > hi) | (lo < 0) | np.isinf(lo)
+    if finite_max:
+        bad |= np.isinf(hi)
+    if bad.any():
+        i = int(np.argmax(bad))
+        valid = (
+            "0 <= t_min <= t_max, both finite"
+            if finite_max
+            else "0 <= t_min <= t_max, t_min finite"
+        )
+        raise TensionBoundsError(
+            f"{robot.name}: cable {robot.cable_names[i]!r}: t_min = {lo[i]} N > t_max = "
+            f"{hi[i]} N or not valid; valid: {valid}"
+            if lo[i] > hi[i]
+            else f"{robot.name}: cable {robot.cable_names[i]!r}: bounds ({lo[i]}, {hi[i]}) N are "
+            f"not valid; valid: {valid}"
+        )
+    return lo, hi

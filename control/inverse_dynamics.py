@@ -47,7 +47,7 @@ from cablekit.control.cable_forces import (
     end_values,
 )
 from cablekit.control.tension_distribution import TensionDistributor
-from cablekit.errors import ConfigurationError, TensionBoundsError
+from cablekit.errors import ConfigurationError
 from cablekit.kinematics.cables import (
     CABLE_MODELS,
     CableModel,
@@ -167,33 +167,6 @@ def _resolve_model(robot: CableRobot, name: str | CableModelKind | CableModel) -
     return robot.derived(("cable_model", str(key)), lambda: cable_model(str(key), robot.cables))
 
 
-def _bounds(
-    robot: CableRobot, tension_bounds: tuple[ArrayLike, ArrayLike] | None
-) -> tuple[FloatArray, FloatArray]:
-    if tension_bounds is None:
-        return robot.tension_bounds
-    m = robot.num_cables
-    try:
-        lo = np.broadcast_to(np.asarray(tension_bounds[0], dtype=float), (m,)).copy()
-        hi = np.broadcast_to(np.asarray(tension_bounds[1], dtype=float), (m,)).copy()
-    except (TypeError, ValueError, IndexError):
-        raise TensionBoundsError(
-            f"{robot.name}: tension_bounds must be (t_min, t_max), each a number or {m} numbers "
-            f"[N]; got {tension_bounds!r}"
-        ) from None
-    bad = np.isnan(lo) | np.isnan(hi) | (lo > hi) | (lo < 0) | np.isinf(lo)
-    if bad.any():
-        i = int(np.argmax(bad))
-        raise TensionBoundsError(
-            f"{robot.name}: cable {robot.cable_names[i]!r}: t_min = {lo[i]} N > t_max = "
-            f"{hi[i]} N or not valid; valid: 0 <= t_min <= t_max, t_min finite"
-            if lo[i] > hi[i]
-            else f"{robot.name}: cable {robot.cable_names[i]!r}: bounds ({lo[i]}, {hi[i]}) N are "
-            "not valid; valid: 0 <= t_min <= t_max, t_min finite"
-        )
-    return lo, hi
-
-
 def _check_inputs(
     robot: CableRobot, q: ArrayLike, v: ArrayLike, a: ArrayLike
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -293,7 +266,7 @@ def inverse_dynamics(
     max_iterations = validate.iterations("max_iterations", max_iterations, minimum=0)
     model = _resolve_model(robot, cable_model)
     qs, vs, acc = _check_inputs(robot, q, v, a)
-    lo, hi = _bounds(robot, tension_bounds)
+    lo, hi = validate.tension_bounds(robot, tension_bounds)
     n, m = len(qs), robot.num_cables
     previous = start if isinstance(start, InverseDynamicsResult) else None
     one_pose = n == 1 and np.ndim(q) == 1 and robot.is_platform and m == robot.nv

@@ -57,9 +57,10 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from cablekit import validate
 from cablekit.control.cable_forces import PlatformCables
 from cablekit.control.inverse_dynamics import CableModelKind, inverse_dynamics
-from cablekit.errors import ConfigurationError, GimbalLockError, TensionBoundsError
+from cablekit.errors import ConfigurationError, GimbalLockError
 from cablekit.kinematics.cables import Straight, cable_model
 from cablekit.robots.robot import CableRobot
 
@@ -448,30 +449,6 @@ def zonotope_margin(
 # -- the robot's side: wrench matrices, gravity, the required set --------------------
 
 
-def _bounds(
-    robot: CableRobot, tension_bounds: tuple[ArrayLike, ArrayLike] | None
-) -> tuple[FloatArray, FloatArray]:
-    if tension_bounds is None:
-        return robot.tension_bounds
-    m = robot.num_cables
-    try:
-        lo = np.broadcast_to(np.asarray(tension_bounds[0], dtype=float), (m,)).copy()
-        hi = np.broadcast_to(np.asarray(tension_bounds[1], dtype=float), (m,)).copy()
-    except (TypeError, ValueError, IndexError):
-        raise TensionBoundsError(
-            f"{robot.name}: tension_bounds must be (t_min, t_max), each a number or {m} numbers "
-            f"[N]; got {tension_bounds!r}"
-        ) from None
-    bad = ~np.isfinite(lo) | ~np.isfinite(hi) | (lo > hi) | (lo < 0)
-    if bad.any():
-        i = int(np.argmax(bad))
-        raise TensionBoundsError(
-            f"{robot.name}: cable {robot.cable_names[i]!r}: bounds ({lo[i]}, {hi[i]}) N are not "
-            "valid for a workspace; valid: 0 <= t_min <= t_max, both finite"
-        )
-    return lo, hi
-
-
 def _valid_rows(robot: CableRobot, poses: ArrayLike) -> tuple[FloatArray, NDArray[np.bool_]]:
     """Poses as ``(n, nq)`` and True where a pose is finite and not at gimbal lock."""
     arr = np.asarray(poses, dtype=float)
@@ -591,7 +568,7 @@ def evaluate(
             f"{robot.name}: the workspace needs a platform robot (fixed anchors, every cable "
             "ending on one moving body)"
         )
-    lo, hi = _bounds(robot, tension_bounds)
+    lo, hi = validate.tension_bounds(robot, tension_bounds, finite_max=True)
     nv = robot.nv
     vel = _check_box("velocity", velocity, nv)
     acc = _check_box("acceleration", acceleration, nv)

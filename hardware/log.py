@@ -20,14 +20,14 @@ import os
 import time
 from collections.abc import Sequence
 from pathlib import Path
-from types import TracebackType
 
 from cablekit.errors import HardwareError
+from cablekit.hardware.closing import Closing
 
 __all__ = ["CsvLog"]
 
 
-class CsvLog:
+class CsvLog(Closing):
     """A CSV file with a fixed header, written row by row.
 
     Args:
@@ -116,14 +116,3 @@ class CsvLog:
         if not self._file.closed:
             self.flush()
             self._file.close()
-
-    def __enter__(self) -> CsvLog:
-        return self
-
-    def __exit__(
-        self,
-        kind: type[BaseException] | None,
-        value: BaseException | None,
-        traceback: TracebackType | None,
-    ) -> None:
-        self.close()

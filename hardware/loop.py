@@ -45,12 +45,12 @@ import math
 import weakref
 from dataclasses import dataclass
 from pathlib import Path
-from types import TracebackType
 from typing import NamedTuple
 
 from cablekit.control.admittance import Admittance
 from cablekit.errors import CablekitError, CommandRangeError, HardwareError, SensorError
 from cablekit.hardware.c610 import MAX_CURRENT
+from cablekit.hardware.closing import Closing
 from cablekit.hardware.log import CsvLog
 from cablekit.hardware.motors import MotorGroup
 from cablekit.hardware.sensors import TensionSensor
@@ -174,7 +174,7 @@ class TensionOutput(NamedTuple):
     error: str | None = None
 
 
-class TensionLoop:
+class TensionLoop(Closing):
     """Tension control of the cable on ESC ``esc_id`` of ``motors``.
 
     Args:
@@ -378,14 +378,3 @@ class TensionLoop:
                 del _DRIVEN[self.motors]
             if self.log is not None:
                 self.log.close()
-
-    def __enter__(self) -> TensionLoop:
-        return self
-
-    def __exit__(
-        self,
-        kind: type[BaseException] | None,
-        value: BaseException | None,
-        traceback: TracebackType | None,
-    ) -> None:
-        self.close()

@@ -26,6 +26,7 @@ from numpy.typing import ArrayLike
 
 from cablekit.errors import HardwareError
 from cablekit.hardware.c610 import COUNTS_PER_TURN, GEAR_RATIO, LEAD
+from cablekit.hardware.closing import Closing
 from cablekit.hardware.emulator import C610Emulator, EmulatedGroup
 from cablekit.hardware.sensors import DEFAULT_VALID_RANGE, check_reading
 
@@ -131,7 +132,7 @@ class SimulatedTensionSensor:
         return self.last
 
 
-class CableRig:
+class CableRig(Closing):
     """A simulated cable on one emulated motor, over a fresh python-can virtual bus.
 
     Holds ``motors``, an :class:`~cablekit.hardware.EmulatedGroup` of the one
@@ -175,9 +176,3 @@ class CableRig:
     def close(self) -> None:
         """Zero the current and shut both ends of the bus down (idempotent)."""
         self.motors.close()
-
-    def __enter__(self) -> CableRig:
-        return self
-
-    def __exit__(self, *exc_info: object) -> None:
-        self.close()

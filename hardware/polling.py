@@ -24,9 +24,9 @@ import math
 import threading
 import time
 from collections.abc import Callable, Sequence
-from types import TracebackType
 
 from cablekit.errors import HardwareError, HardwareTimeout
+from cablekit.hardware.closing import Closing
 from cablekit.hardware.sensors import TensionSensor
 
 __all__ = ["PolledSensor", "SensorPoller"]
@@ -84,7 +84,7 @@ class PolledSensor:
         return value
 
 
-class SensorPoller:
+class SensorPoller(Closing):
     """Reads ``sensors`` (one RS485 line) in turn from a background thread.
 
     Args:
@@ -155,14 +155,3 @@ class SensorPoller:
         self._stop.set()
         if self._thread.is_alive() and self._thread is not threading.current_thread():
             self._thread.join()
-
-    def __enter__(self) -> SensorPoller:
-        return self
-
-    def __exit__(
-        self,
-        kind: type[BaseException] | None,
-        value: BaseException | None,
-        traceback: TracebackType | None,
-    ) -> None:
-        self.close()

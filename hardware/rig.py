@@ -43,7 +43,6 @@ import os
 import re
 import warnings
 from collections.abc import Mapping, Sequence
-from types import TracebackType
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
@@ -58,6 +57,7 @@ from cablekit.errors import (
 )
 from cablekit.hardware import budget
 from cablekit.hardware.c610 import MAX_CURRENT, MultiTurnEncoder
+from cablekit.hardware.closing import Closing
 from cablekit.hardware.emulator import EmulatedGroup
 from cablekit.hardware.motors import C610Group
 from cablekit.hardware.plant import CablePlant, SimulatedTensionSensor
@@ -112,7 +112,7 @@ class Measurements(NamedTuple):
     missed: int
 
 
-class Rig:
+class Rig(Closing):
     """Drives and sensors of one robot; build it with :meth:`from_spec`.
 
     Attributes:
@@ -463,17 +463,6 @@ class Rig:
                 server.close()
             for bus in self._buses:
                 bus.shutdown()
-
-    def __enter__(self) -> Rig:
-        return self
-
-    def __exit__(
-        self,
-        kind: type[BaseException] | None,
-        value: BaseException | None,
-        traceback: TracebackType | None,
-    ) -> None:
-        self.close()
 
 
 def _with_cable(exc: HardwareError, message: str | None, cables: list[str]) -> HardwareError:

@@ -44,10 +44,10 @@ import importlib.util
 import math
 import struct
 from dataclasses import dataclass, field
-from types import TracebackType
 from typing import TYPE_CHECKING, Protocol
 
 from cablekit.errors import HardwareError, HardwareTimeout, SensorError
+from cablekit.hardware.closing import Closing
 
 if TYPE_CHECKING:
     from pymodbus.client import ModbusSerialClient, ModbusTcpClient
@@ -218,7 +218,7 @@ def check_reading(sensor: str, value: float, valid_range: tuple[float, float]) -
     return value
 
 
-class ModbusTensionSensor:
+class ModbusTensionSensor(Closing):
     """One tension sensor on a Modbus RTU line.
 
     Args:
@@ -403,14 +403,3 @@ class ModbusTensionSensor:
     def close(self) -> None:
         """Close the client's connection."""
         self.client.close()
-
-    def __enter__(self) -> ModbusTensionSensor:
-        return self
-
-    def __exit__(
-        self,
-        kind: type[BaseException] | None,
-        value: BaseException | None,
-        traceback: TracebackType | None,
-    ) -> None:
-        self.close()

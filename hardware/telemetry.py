@@ -25,6 +25,7 @@ from numpy.typing import NDArray
 
 from cablekit.errors import FrameDecodeError, HardwareError
 from cablekit.hardware.c610 import MAX_ESCS, MultiTurnEncoder, command_id, decode_feedback
+from cablekit.hardware.closing import Closing
 
 if TYPE_CHECKING:
     import can
@@ -35,7 +36,7 @@ if TYPE_CHECKING:
 __all__ = ["CAN_QUANTITIES", "QUANTITIES", "Telemetry", "decoded_columns", "raw_logs", "replay"]
 
 
-class Telemetry:
+class Telemetry(Closing):
     """Decoded samples to CSV (flushed at least every 0.5 s) and each bus' raw CAN traffic.
 
     Files in ``directory``: ``decoded.csv`` (:data:`decoded_columns`) and
@@ -94,12 +95,6 @@ class Telemetry:
             writer.stop()
         self._loggers.clear()
         self.log.close()
-
-    def __enter__(self) -> Telemetry:
-        return self
-
-    def __exit__(self, *exc_info: object) -> None:
-        self.close()
 
 
 #: Per-cable quantities of the decoded log, in column order (``travel`` ... ``tension``).

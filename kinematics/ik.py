@@ -39,7 +39,7 @@ from __future__ import annotations
 import math
 import time
 from enum import Enum
-from typing import NamedTuple, NoReturn
+from typing import Any, NamedTuple, NoReturn
 
 import numpy as np
 import pinocchio as pin
@@ -504,36 +504,19 @@ def solve_ik(
     robot: CableRobot,
     target: pin.SE3 | ArrayLike,
     *,
-    elbow: ArrayLike | None = None,
-    posture: ArrayLike | None = None,
-    q0: ArrayLike | None = None,
-    priority: Priority = Priority.HARD,
-    elbow_weight: float = 1.0,  # [cost] / [m^2]
-    posture_weight: float = 1e-3,  # [cost] / [rad^2]
-    damping: float = 1e-3,  # [cost] / [rad^2]
-    position_tolerance: float = 1e-9,  # [m]
-    orientation_tolerance: float = 1e-9,  # [rad]
-    step_tolerance: float = 1e-10,  # [rad]
-    switch_tolerance: float = 1e-3,  # [m] and [rad]
-    max_iterations: int = 500,
     frame: str = "tool",
     elbow_frame: str = "elbow",
+    **options: Any,
 ) -> IKResult:
     """:meth:`ArmIK.solve` with the robot's own :class:`ArmIK` for these frames.
 
-    The solver is kept with the robot (``robot.derived``), so repeated calls
-    do not rebuild placo's model; hold an :class:`ArmIK` to own it instead.
-    The arguments are :meth:`ArmIK.solve`'s, plus ``frame`` (the tool frame)
-    and ``elbow_frame``.
+    ``options`` are :meth:`ArmIK.solve`'s keyword arguments (``elbow``,
+    ``posture``, ``q0``, ``priority``, the weights and tolerances). The solver
+    is kept with the robot (``robot.derived``), so repeated calls do not
+    rebuild placo's model; hold an :class:`ArmIK` to own it instead.
     """
     ik = robot.derived(("arm_ik", frame, elbow_frame), lambda: ArmIK(robot, frame, elbow_frame))
-    return ik.solve(
-        target, elbow=elbow, posture=posture, q0=q0, priority=priority,
-        elbow_weight=elbow_weight, posture_weight=posture_weight, damping=damping,
-        position_tolerance=position_tolerance, orientation_tolerance=orientation_tolerance,
-        step_tolerance=step_tolerance, switch_tolerance=switch_tolerance,
-        max_iterations=max_iterations,
-    )  # fmt: skip
+    return ik.solve(target, **options)
 
 
 def solve_ik_gradient_projection(

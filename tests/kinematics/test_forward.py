@@ -21,16 +21,6 @@ from cablekit.kinematics.cables import Catenary
 from cablekit.reproduce.cdpr import seed_trajectory
 
 
-@pytest.fixture(scope="module")
-def cdpr():
-    return cablekit.load_robot("cdpr6")
-
-
-@pytest.fixture(scope="module")
-def cogiro():
-    return cablekit.load_robot("cogiro8")
-
-
 def _rotation(yaw, pitch, roll):
     """Rz(yaw) Ry(pitch) Rx(roll): the Euler chain of the seed platforms."""
     cy, sy, cp, sp, cr, sr = (

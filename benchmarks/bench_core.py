@@ -59,6 +59,7 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 import qpsolvers  # noqa: E402
+import timing  # noqa: E402
 from scipy.optimize import minimize, root  # noqa: E402
 from timing import median_time  # noqa: E402
 
@@ -266,15 +267,7 @@ def _e(x: float) -> str:
 
 def print_table(rows: list[Row]) -> None:
     """Rows in aligned columns, the verdict last."""
-    cells = [[str(c) for c in r[:-1]] for r in [HEADER, *rows]]
-    width = [max(len(c) for c in col) for col in zip(*cells, strict=True)]
-    verdicts = ["verdict"] + ["" if r.ok is None else "PASS" if r.ok else "FAIL" for r in rows]
-    lines = [
-        " | ".join(c.ljust(w) for c, w in zip(line, width, strict=True)) + " | " + v
-        for line, v in zip(cells, verdicts, strict=True)
-    ]
-    rule = "-" * max(len(line) for line in lines)
-    print("\n".join([rule, lines[0], rule, *lines[1:], rule]))
+    timing.print_table(HEADER, rows)
 
 
 # ---------------------------------------------------------------------------

@@ -123,6 +123,19 @@ class IKResult(NamedTuple):
     seconds: float
 
 
+def _prismatic(robot: CableRobot, index: int) -> bool:
+    """Whether entry ``index`` of q is a length (a prismatic joint, a free-flyer's position)."""
+    model = robot.model
+    for j in range(1, model.njoints):
+        start, size = model.idx_qs[j], model.nqs[j]
+        if start <= index < start + size:
+            short = model.joints[j].shortname()
+            linear = short in ("JointModelPX", "JointModelPY", "JointModelPZ")
+            linear = linear or "Prismatic" in short or "Translation" in short
+            return linear or ("FreeFlyer" in short and index - start < 3)
+    return False
+
+
 def check_joint_limits(robot: CableRobot, q: ArrayLike, what: str = "q") -> FloatArray:
     """Return ``q`` as ``(n, nq)`` after checking it is within the model's joint limits.
 
@@ -137,9 +150,11 @@ def check_joint_limits(robot: CableRobot, q: ArrayLike, what: str = "q") -> Floa
     if bad.any():
         k, j = (int(v) for v in np.argwhere(bad)[0])
         at = f" (sample {k})" if batched else ""
+        name = robot.configuration_names[j]  # one per entry of q (nq may exceed nv)
+        unit = "m" if _prismatic(robot, j) else "rad"
         raise ConfigurationError(
-            f"{robot.name}: {what}{at} joint {robot.joint_names[j]!r} = {qs[k, j]:.6g} rad "
-            f"is outside its limits; valid: [{lo[j]:.6g}, {hi[j]:.6g}] rad"
+            f"{robot.name}: {what}{at} joint {name!r} = {qs[k, j]:.6g} {unit} is outside its "
+            f"limits; valid: [{lo[j]:.6g}, {hi[j]:.6g}] {unit}"
         )
     return qs
 

@@ -2,10 +2,13 @@
 
 from cablekit.robots.loader import (
     BUNDLED_ROBOTS,
+    EXAMPLE_ROBOT_ALIASES,
+    UnknownExampleRobotError,
     bundled_spec_path,
     bundled_urdf_path,
     example_robot_data_dir,
     example_robot_urdf,
+    example_robots,
     load_robot,
     robot_from_spec,
     spec_urdf,
@@ -16,16 +19,19 @@ from cablekit.robots.spec import Cable, RobotKind, RobotSpec, load_spec, parse_s
 
 __all__ = [
     "BUNDLED_ROBOTS",
+    "EXAMPLE_ROBOT_ALIASES",
     "Cable",
     "CableRobot",
     "Orientation",
     "PlatformBody",
     "RobotKind",
     "RobotSpec",
+    "UnknownExampleRobotError",
     "bundled_spec_path",
     "bundled_urdf_path",
     "example_robot_data_dir",
     "example_robot_urdf",
+    "example_robots",
     "load_robot",
     "load_spec",
     "parse_spec",

@@ -17,6 +17,7 @@ from cablekit.errors import (
     FrameNotFoundError,
     SpecError,
     UnknownRobotError,
+    close_matches,
 )
 from cablekit.robots.reading import read_text
 from cablekit.robots.robot import CableRobot
@@ -32,10 +33,13 @@ from cablekit.robots.urdf import build_model, is_urdf_text
 
 __all__ = [
     "BUNDLED_ROBOTS",
+    "EXAMPLE_ROBOT_ALIASES",
+    "UnknownExampleRobotError",
     "bundled_spec_path",
     "bundled_urdf_path",
     "example_robot_data_dir",
     "example_robot_urdf",
+    "example_robots",
     "load_robot",
     "robot_from_spec",
     "spec_urdf",
@@ -44,14 +48,43 @@ __all__ = [
 #: Names accepted by :func:`load_robot` besides file paths.
 BUNDLED_ROBOTS = ("cdpr6", "cogiro8", "arm8")
 
-#: example-robot-data URDFs by short name (relative to its ``robots`` folder).
-_EXAMPLE_ROBOTS = {
-    "ur3": "ur_description/urdf/ur3_robot.urdf",
-    "ur5": "ur_description/urdf/ur5_robot.urdf",
-    "ur10": "ur_description/urdf/ur10_robot.urdf",
-    "panda": "panda_description/urdf/panda.urdf",
-    "double_pendulum": "double_pendulum_description/urdf/double_pendulum.urdf",
+#: Short names of example-robot-data robots whose file is named otherwise (the
+#: names its own loaders use); every other robot is known by its file's stem.
+EXAMPLE_ROBOT_ALIASES = {
+    "ur3": "ur3_robot",
+    "ur5": "ur5_robot",
+    "ur10": "ur10_robot",
+    "talos": "talos_reduced",
+    "talos_full": "talos_full_v2",
 }
+#: Suffixes dropped from an example-robot-data package folder to name its robots.
+_PACKAGE_SUFFIXES = ("_description", "_data")
+
+
+class UnknownExampleRobotError(UnknownRobotError):
+    """A name that is not one of the installed example-robot-data robots.
+
+    Attributes:
+        name: The name given.
+        known: Every name :func:`example_robots` lists.
+        matches: The known names that look like ``name`` (best first).
+    """
+
+    def __init__(self, name: str, known: Sequence[str]) -> None:
+        super().__init__(name, known)
+        stems = [k for k in self.known if k.rpartition("/")[2] == name]  # "anymal" -> both
+        self.matches = stems + [m for m in close_matches(name, self.known) if m not in stems]
+
+    def __str__(self) -> str:
+        hint = (
+            f"close matches: {', '.join(self.matches)}"
+            if self.matches
+            else f"known robots ({len(self.known)}) include " + ", ".join(self.known[:8])
+        )
+        return (
+            f"unknown example-robot-data robot {self.name!r}; {hint} "
+            "(cablekit.robots.example_robots() lists them all)"
+        )
 
 
 def _urdf_dir() -> Path:
@@ -90,15 +123,70 @@ def example_robot_data_dir() -> Path:
     return path
 
 
-def example_robot_urdf(name: str) -> Path:
-    """URDF path of an example-robot-data robot (``"ur5"``, ``"panda"``, ...)."""
+def _package(folder: str) -> str:
+    for suffix in _PACKAGE_SUFFIXES:
+        if folder.endswith(suffix):
+            return folder[: -len(suffix)]
+    return folder
+
+
+def _example_files() -> list[Path]:
     root = example_robot_data_dir()
-    if name in _EXAMPLE_ROBOTS:
-        return root / _EXAMPLE_ROBOTS[name]
-    matches = sorted(root.glob(f"*/urdf/{name}.urdf"))
-    if matches:
-        return matches[0]
-    raise UnknownRobotError(name, sorted(_EXAMPLE_ROBOTS))
+    return sorted(p for p in root.glob("*/*/*.urdf") if p.parent.name in ("urdf", "robots"))
+
+
+def example_robots() -> dict[str, Path]:
+    """Every URDF the installed example-robot-data ships, by name, sorted by name.
+
+    Listed from the package's ``robots`` folder (``<package>/urdf/*.urdf`` and
+    ``<package>/robots/*.urdf``), not from a fixed list. A robot is named by
+    its file's stem (``"panda"``, ``"so100"``, ``"talos_reduced"``); a stem
+    that two packages ship is qualified by the package
+    (``"anymal_b_simple/anymal"``, ``"anymal_c_simple/anymal"``); the
+    :data:`EXAMPLE_ROBOT_ALIASES` (``"ur5"``, ``"talos"``, ...) are listed
+    too, and win over a stem (6.0's ``ur3.urdf``, an empty ``<robot>``, is
+    then only ``"ur/ur3"``). Some of these URDFs have defects that :func:`load_robot` refuses,
+    with the file, the line and the reason.
+
+    Raises:
+        CablekitError: example-robot-data is not installed.
+    """
+    files = _example_files()
+    stems: dict[str, list[Path]] = {}
+    for path in files:
+        stems.setdefault(path.stem, []).append(path)
+    found: dict[str, Path] = {}
+    for stem, paths in stems.items():
+        for path in paths:
+            name = stem if len(paths) == 1 else f"{_package(path.parents[1].name)}/{stem}"
+            found[name] = path
+    for alias, stem in EXAMPLE_ROBOT_ALIASES.items():
+        if stem in found:
+            found[alias] = found[stem]
+    return dict(sorted(found.items()))
+
+
+def example_robot_urdf(name: str) -> Path:
+    """URDF path of an example-robot-data robot (``"ur5"``, ``"panda"``, ``"talos"``, ...).
+
+    Args:
+        name: A name of :func:`example_robots`; a robot may also be named
+            ``"<package>/<stem>"`` (``"ur/ur5_robot"``).
+
+    Raises:
+        UnknownRobotError: No such robot; the message gives close matches
+            and the known names.
+        CablekitError: example-robot-data is not installed.
+    """
+    robots = example_robots()
+    if isinstance(name, str) and name in robots:
+        return robots[name]
+    if isinstance(name, str) and name.count("/") == 1:
+        package, stem = name.split("/")
+        for path in _example_files():
+            if path.stem == stem and _package(path.parents[1].name) == package:
+                return path
+    raise UnknownExampleRobotError(str(name), list(robots))
 
 
 def spec_urdf(spec: RobotSpec) -> str:
@@ -142,7 +230,7 @@ def robot_from_spec(spec: RobotSpec, *, urdf_path: Path | None = None) -> CableR
         path = urdf_path if urdf_path is not None and _holds(urdf_path, text) else None
     else:
         assert spec.urdf is not None
-        model, path = build_model(spec.urdf)
+        model, path = build_model(spec.urdf, floating_base=spec.floating_base)
     _check_spec_against_model(spec, model)
     try:
         return CableRobot(
@@ -245,6 +333,7 @@ def load_robot(
     cables: Sequence[Cable] = (),
     *,
     gravity: float = 9.81,
+    floating_base: bool = False,
 ) -> CableRobot:
     """Load a robot by name, spec file, URDF file or URDF text.
 
@@ -253,6 +342,11 @@ def load_robot(
             (``.toml``) or of a URDF (``.urdf``/``.xml``); or URDF XML text.
         cables: Cables for a URDF (a spec file brings its own).
         gravity: Magnitude of gravity along -z for a URDF [m/s^2]; finite, >= 0.
+        floating_base: For a URDF: attach its root link to the world by a
+            free-flyer joint ``"root_joint"`` (q gains a position [m] and a
+            unit quaternion (x, y, z, w); nq = nv + 1). A spec says it with
+            ``floating_base = true``. The only world-fixed frame is then
+            ``"universe"``; route cables between body frames, or from it.
 
     Returns:
         The robot with its Pinocchio model, data and cables.
@@ -265,12 +359,18 @@ def load_robot(
         ConfigurationError: ``gravity`` is not finite and >= 0.
         FrameNotFoundError: A cable route names a missing frame.
     """
+    if not isinstance(floating_base, bool):
+        raise ConfigurationError(
+            f"floating_base = {short_repr(floating_base)} is invalid; valid: True or False"
+        )
     if not isinstance(robot, (str, os.PathLike)) or not isinstance(os.fspath(robot), str):
         raise UnknownRobotError(short_repr(robot), BUNDLED_ROBOTS, type(robot).__name__)
     cables = check_cables(cables)
     if isinstance(robot, str) and robot in BUNDLED_ROBOTS:
         if cables:
             raise SpecError(f"{robot!r} brings its own cables; pass a URDF to give cables")
+        if floating_base:
+            raise SpecError(f"{robot!r} has no floating base; pass a URDF to give one")
         spec = load_spec(bundled_spec_path(robot), _urdf_dir())
         return robot_from_spec(spec, urdf_path=bundled_urdf_path(robot))
     urdf = isinstance(robot, str) and is_urdf_text(robot)
@@ -280,6 +380,12 @@ def load_robot(
     if not urdf and path.suffix == ".toml":
         if cables:
             raise SpecError("a spec file brings its own cables; do not also pass cables", path)
+        if floating_base:
+            raise SpecError(
+                "a spec file says whether its base floats (floating_base = true); do not "
+                "also pass floating_base",
+                path,
+            )
         return robot_from_spec(load_spec(path, _urdf_dir()))
     if not urdf and path.suffix not in (".urdf", ".xml"):
         raise SpecError(
@@ -289,5 +395,9 @@ def load_robot(
     if problem:
         raise ConfigurationError(problem)
     if urdf:
-        return CableRobot.from_urdf(str(robot), cables, gravity=gravity)
-    return CableRobot.from_urdf(path, cables, name=path.stem, gravity=gravity)
+        return CableRobot.from_urdf(
+            str(robot), cables, gravity=gravity, floating_base=floating_base
+        )
+    return CableRobot.from_urdf(
+        path, cables, name=path.stem, gravity=gravity, floating_base=floating_base
+    )

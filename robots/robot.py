@@ -15,7 +15,14 @@ from cablekit.errors import ConfigurationError, FrameNotFoundError, GimbalLockEr
 from cablekit.robots.spec import Cable, HardwareSpec, RobotKind, check_cables, invalid_gravity
 from cablekit.robots.urdf import build_model
 
-__all__ = ["CableRobot", "PlatformGeometry", "RouteSegments", "SpanGeometry", "point_hessians"]
+__all__ = [
+    "CableRobot",
+    "PlatformGeometry",
+    "RouteSegments",
+    "SpanGeometry",
+    "UnitBlock",
+    "point_hessians",
+]
 
 FloatArray = NDArray[np.float64]
 _T = TypeVar("_T")
@@ -24,6 +31,35 @@ _T = TypeVar("_T")
 GIMBAL_TOLERANCE = 1e-9
 #: A route segment shorter than this has no direction [m].
 MIN_SEGMENT = 1e-12
+#: Largest accepted | |quaternion| - 1 | (or of a unit complex number (cos, sin)) in q [-].
+UNIT_TOLERANCE = 1e-9
+
+#: Joints whose q holds a unit-norm block: short name -> (offset in the joint's q, size, what).
+_UNIT_BLOCKS = {
+    "JointModelFreeFlyer": (3, 4, "quaternion (x, y, z, w)"),
+    "JointModelSpherical": (0, 4, "quaternion (x, y, z, w)"),
+    "JointModelPlanar": (2, 2, "unit complex number (cos, sin)"),
+    "JointModelRUBX": (0, 2, "unit complex number (cos, sin)"),
+    "JointModelRUBY": (0, 2, "unit complex number (cos, sin)"),
+    "JointModelRUBZ": (0, 2, "unit complex number (cos, sin)"),
+    "JointModelRevoluteUnboundedUnaligned": (0, 2, "unit complex number (cos, sin)"),
+}
+
+
+class UnitBlock(NamedTuple):
+    """A part of q that must have unit norm (a quaternion, a (cos, sin) pair).
+
+    Attributes:
+        joint: The joint's name.
+        start: Index of the block's first entry in q.
+        stop: One past its last entry.
+        what: What the block is (``"quaternion (x, y, z, w)"``, ...).
+    """
+
+    joint: str
+    start: int
+    stop: int
+    what: str
 
 
 class RouteSegments(NamedTuple):
@@ -140,6 +176,16 @@ class CableRobot:
         hardware: The spec's ``[hardware]`` table (drives and sensors), or ``None``.
         kind: :attr:`RobotKind.PLATFORM` or :attr:`RobotKind.SERIAL` (a ``str``
             enum: ``robot.kind == "platform"`` works).
+        unit_blocks: The parts of q that must have unit norm (the quaternion
+            of a floating base or ball joint, the (cos, sin) of a continuous
+            joint); :meth:`check_configuration` refuses q where one does not.
+
+    A model whose q is not a vector space (a floating base, ``nq = nv + 1``)
+    works with every method: configurations are ``(nq,)``, velocities,
+    Jacobian columns and generalized forces ``(nv,)`` in Pinocchio's tangent
+    space (a floating base's linear and angular velocity in its own frame),
+    so ``J[:, k]`` is the derivative of the lengths along
+    ``pinocchio.integrate(model, q, t * e_k)``. Point Hessians refuse it.
     """
 
     def __init__(
@@ -191,6 +237,7 @@ class CableRobot:
         self.model.gravity.linear = np.array([0.0, 0.0, -float(gravity)])
         self.data = model.createData()
         self.name = name or model.name
+        self.unit_blocks = self._find_unit_blocks()
         self.urdf_path = urdf_path
         self.cables = check_cables(cables)
         self.hardware = hardware
@@ -236,9 +283,14 @@ class CableRobot:
         gravity: float = 9.81,
         neutral: Sequence[float] | None = None,
         euler_joints: Sequence[str] = (),
+        floating_base: bool = False,
     ) -> CableRobot:
-        """Build a robot from a URDF file path or URDF XML text."""
-        model, path = build_model(urdf)
+        """Build a robot from a URDF file path or URDF XML text.
+
+        ``floating_base=True`` attaches the URDF's root link to the world by
+        a free-flyer joint ``"root_joint"`` (:func:`cablekit.robots.urdf.build_model`).
+        """
+        model, path = build_model(urdf, floating_base=floating_base)
         return cls(
             model,
             cables,
@@ -282,6 +334,42 @@ class CableRobot:
         incidence[self._seg_cable, np.arange(len(self._seg_a))] = 1.0
         self._incidence = incidence
 
+    def _find_unit_blocks(self) -> tuple[UnitBlock, ...]:
+        blocks = []
+        for name, joint in zip(list(self.model.names)[1:], list(self.model.joints)[1:]):
+            block = _UNIT_BLOCKS.get(joint.shortname())
+            if block is not None:
+                offset, size, what = block
+                start = int(joint.idx_q) + offset
+                blocks.append(UnitBlock(name, start, start + size, what))
+        return tuple(blocks)
+
+    @property
+    def floating_base(self) -> bool:
+        """True when the model's first joint is a free-flyer on the world (a floating base)."""
+        joints = self.model.joints
+        return (
+            len(joints) > 1
+            and joints[1].shortname() == "JointModelFreeFlyer"
+            and int(self.model.parents[1]) == 0
+        )
+
+    def _check_units(self, qs: FloatArray, batched: bool, what: str = "q") -> None:
+        """Raise for a quaternion or (cos, sin) block of ``qs`` that is not of unit norm."""
+        for block in self.unit_blocks:
+            part = qs[:, block.start : block.stop]
+            norm = np.sqrt(np.einsum("ni,ni->n", part, part))
+            bad = np.abs(norm - 1.0) > UNIT_TOLERANCE
+            if bad.any():
+                k = int(np.argmax(bad))
+                at = f" at sample {k}" if batched else ""
+                raise ConfigurationError(
+                    f"{self.name}: {what}[{block.start}:{block.stop}] = {part[k].tolist()}, the "
+                    f"{block.what} of joint {block.joint!r}, has norm {norm[k]:.12g}{at}; "
+                    f"valid: norm 1 within {UNIT_TOLERANCE:g} (pinocchio.normalize(model, q) "
+                    "makes it so; move on the manifold with pinocchio.integrate)"
+                )
+
     def _initial_neutral(self, neutral: Sequence[float] | None) -> FloatArray:
         if neutral is None:
             return np.asarray(pin.neutral(self.model), dtype=float)
@@ -300,6 +388,7 @@ class CableRobot:
                 f"{self.name}: neutral {q.tolist()} has a non-finite value; every entry must be "
                 "finite"
             )
+        self._check_units(q.reshape(1, -1), False, "neutral")
         return q
 
     def _euler_pitch(self, euler_joints: Sequence[str]) -> tuple[int, str] | None:
@@ -435,8 +524,7 @@ class CableRobot:
         bad = ~np.isfinite(arr2)
         if bad.any():
             sample, index = (int(i) for i in np.argwhere(bad)[0])
-            names = self.joint_names if size == self.nq else [str(i) for i in range(size)]
-            label = names[index] if len(names) == size else str(index)
+            label = self.configuration_names[index] if size == self.nq else str(index)
             at = f"sample {sample}, " if batched else ""
             raise ConfigurationError(
                 f"{self.name}: {what} has a non-finite value ({arr2[sample, index]}) at "
@@ -444,14 +532,33 @@ class CableRobot:
             )
         return arr2, batched
 
+    @property
+    def configuration_names(self) -> list[str]:
+        """The name of each entry of q ``(nq,)``: its joint's, indexed for a multi-entry joint.
+
+        ``["root_joint[0]", ..., "root_joint[6]", "panda_joint1", ...]`` on a
+        floating base; equal to :attr:`joint_names` when every joint has nq = 1.
+        """
+        labels = []
+        for name, joint in zip(self.joint_names, list(self.model.joints)[1:]):
+            labels += [name] if joint.nq == 1 else [f"{name}[{i}]" for i in range(joint.nq)]
+        return labels
+
     def check_configuration(self, q: ArrayLike) -> tuple[FloatArray, bool]:
         """Validate ``q``: returns it as ``(n, nq)`` and whether it was batched.
 
+        A quaternion or (cos, sin) block (:attr:`unit_blocks`) must have unit
+        norm; it is refused, not normalized, so that every result is of the
+        configuration the caller gave.
+
         Raises:
-            ConfigurationError: Wrong shape, NaN or infinity.
+            ConfigurationError: Wrong shape, NaN or infinity, or a quaternion
+                (cos, sin) block whose norm is not 1 (the message names the joint).
             GimbalLockError: The Euler pitch joint at +-pi/2.
         """
         qs, batched = self._check(q, self.nq, "q")
+        if self.unit_blocks:
+            self._check_units(qs, batched)
         if self._pitch is not None:
             index, name = self._pitch
             if len(qs) == 1:
@@ -588,13 +695,20 @@ class CableRobot:
 
     def _span_geometry(self, qs: FloatArray, jacobians: bool, hessians: bool) -> SpanGeometry:
         """:meth:`span_geometry` of validated ``(n, nq)`` configurations."""
-        if hessians and not self.derived(
-            "one_dof_chain", lambda: all(j.nv == j.nq == 1 for j in list(self.model.joints)[1:])
-        ):
-            raise ConfigurationError(
-                f"{self.name}: point Hessians need a chain of 1-DOF joints (nq = nv, "
-                "revolute/prismatic); this model has multi-DOF joints"
+        if hessians:
+            multi = self.derived(
+                "multi_dof_joints",
+                lambda: [
+                    f"{name!r} ({joint.shortname()}, nq = {joint.nq}, nv = {joint.nv})"
+                    for name, joint in zip(self.joint_names, list(self.model.joints)[1:])
+                    if not joint.nq == joint.nv == 1
+                ],
             )
+            if multi:
+                raise ConfigurationError(
+                    f"{self.name}: point Hessians need a chain of 1-DOF joints (nq = nv, "
+                    f"revolute/prismatic); this model has multi-DOF joints: {', '.join(multi)}"
+                )
         pos, jac, ang, _ = self._route_frames(qs, jacobians, angular=hessians)
         a, b = self._seg_a, self._seg_b
         hess_a = hess_b = None

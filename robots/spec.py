@@ -8,6 +8,8 @@ A spec is a TOML file::
     gravity = 9.8              # [m/s^2] along world -z
     neutral = [0, 0, 150, 0, 0, 0]   # optional rest configuration
     euler_joints = ["yaw", "pitch", "roll"]   # optional gimbal-lock check
+    floating_base = false      # optional: a free-flyer joint "root_joint" above the URDF's
+                               # root link (q: position, quaternion x y z w; nq = nv + 1)
 
     [cable_defaults]           # optional; any cable key
     unit_weight = 3.7          # [N/m]
@@ -102,6 +104,7 @@ _TOP_KEYS = (
     "urdf",
     "platform",
     "kind",
+    "floating_base",
     "num_cables",
     "gravity",
     "neutral",
@@ -332,6 +335,8 @@ class RobotSpec:
         platform: The ``[platform]`` table with every cable's anchor and
             attachment (the URDF is generated from it), or ``None``.
         kind: The spec's ``kind``, or ``None`` (derived from the geometry).
+        floating_base: Attach the URDF's root link to the world by a
+            free-flyer joint (``floating_base = true``).
         source: The spec file, when read from one.
         lines: 1-based line of each top-level key (``"neutral"``, ...) and of
             each cable's table (``"cables[0]"``, ...) in ``source``.
@@ -346,6 +351,7 @@ class RobotSpec:
     hardware: HardwareSpec | None = None
     platform: PlatformBody | None = None
     kind: RobotKind | None = None
+    floating_base: bool = False
     source: Path | None = field(default=None, compare=False)
     lines: Mapping[str, int] = field(default_factory=dict, compare=False, repr=False)
 
@@ -462,6 +468,20 @@ def parse_spec(
                 path,
                 found.get("kind"),
             ) from None
+    floating_base = raw.get("floating_base", False)
+    if not isinstance(floating_base, bool):
+        raise SpecError(
+            f"floating_base = {short_repr(floating_base)} is invalid; valid: true or false",
+            path,
+            found.get("floating_base"),
+        )
+    if table and floating_base:
+        raise SpecError(
+            "floating_base = true with a [platform] table: the generated platform already has "
+            "its joints; valid: floating_base with urdf = ... only",
+            path,
+            found.get("floating_base"),
+        )
     urdf = None
     if not table:
         urdf = _resolve_urdf(raw["urdf"], path, bundled_urdf_dir, found.get("urdf"))
@@ -522,6 +542,7 @@ def parse_spec(
         hardware=hardware,
         platform=platform,
         kind=kind,
+        floating_base=floating_base,
         source=path,
         lines=found,
     )

@@ -22,7 +22,7 @@ import pinocchio as pin
 from cablekit.errors import CablekitWarning, URDFError
 from cablekit.robots.reading import read_text
 
-__all__ = ["build_model", "is_urdf_text"]
+__all__ = ["FREE_FLYER", "build_model", "is_urdf_text"]
 
 _JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
 _AXIS_TYPES = ("revolute", "continuous", "prismatic", "planar")
@@ -31,6 +31,8 @@ _INERTIA_KEYS = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
 _NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
 #: Names Pinocchio gives its own world joint and frame.
 _RESERVED = ("universe",)
+#: Name of the free-flyer joint :func:`build_model` puts at the root of a floating base.
+FREE_FLYER = "root_joint"
 #: Relative tolerance of the inertia checks (eigenvalues >= 0, triangle inequality).
 _INERTIA_RTOL = 1e-9
 #: Largest accepted |coordinate| of an origin [m] and inertial value [kg, kg m^2]: beyond
@@ -207,7 +209,7 @@ def _unique_name(
     return name
 
 
-def _check_structure(elements: list[_Element], path: Path | None) -> None:
+def _check_structure(elements: list[_Element], path: Path | None, floating_base: bool) -> None:
     if not elements or elements[0].tag != "robot":
         tag = elements[0].tag if elements else "nothing"
         raise URDFError(f"root element is <{tag}>, expected <robot>", path, 1)
@@ -236,6 +238,13 @@ def _check_structure(elements: list[_Element], path: Path | None) -> None:
             raise URDFError(
                 f"joint {name!r} has the name of link {name!r} (line {links[name].line}); "
                 "Pinocchio needs every link and joint name to be unique",
+                path,
+                joint.line,
+            )
+        if floating_base and name == FREE_FLYER:
+            raise URDFError(
+                f"joint {name!r} has the name of the floating base's free-flyer joint; rename "
+                "the joint, or load without floating_base",
                 path,
                 joint.line,
             )
@@ -312,11 +321,11 @@ def _check_structure(elements: list[_Element], path: Path | None) -> None:
             path,
             links[lost[0]].line,
         )
-    if all(joints[j].attrs["type"] == "fixed" for j in joints):
+    if not floating_base and all(joints[j].attrs["type"] == "fixed" for j in joints):
         raise URDFError(
             "no moving joint: nq = 0; a cable robot needs at least one", path, root.line
         )
-    _check_moved_mass(order, carried, masses, joints, path)
+    _check_moved_mass(order, carried, masses, joints, path, floating_base)
 
 
 def _tree_order(root: str, carried: dict[str, list[tuple[str, str]]]) -> list[str]:
@@ -333,11 +342,19 @@ def _check_moved_mass(
     masses: dict[str, float],
     joints: dict[str, _Element],
     path: Path | None,
+    floating_base: bool,
 ) -> None:
     """Every moving joint must carry some mass, else the mass matrix is singular."""
     total = dict(masses)
     for link in reversed(order):
         total[link] += sum(total[child] for _, child in carried.get(link, ()))
+    if floating_base and total[order[0]] <= 0:
+        raise URDFError(
+            f"the floating base moves no mass: every link is massless, so the mass matrix "
+            f"would be singular; valid: an <inertial> with <mass value> > 0 on one link "
+            f"(root link {order[0]!r})",
+            path,
+        )
     for link in order:
         for joint, child in carried.get(link, ()):
             element = joints[joint]
@@ -351,11 +368,17 @@ def _check_moved_mass(
                 )
 
 
-def build_model(source: str | Path) -> tuple[pin.Model, Path | None]:
+def build_model(
+    source: str | Path, *, floating_base: bool = False
+) -> tuple[pin.Model, Path | None]:
     """Build a Pinocchio model from a URDF file path or URDF XML text.
 
     Args:
         source: Path of a ``.urdf`` file, or the XML text itself.
+        floating_base: Attach the URDF's root link to the world by a
+            free-flyer joint called :data:`FREE_FLYER` (``"root_joint"``):
+            position [m] and unit quaternion (x, y, z, w) in q, so
+            nq = nv + 1; velocities in the root body's frame.
 
     Returns:
         The model and the file path (``None`` for XML text).
@@ -381,9 +404,12 @@ def build_model(source: str | Path) -> tuple[pin.Model, Path | None]:
     else:
         path = Path(source)
         text = read_text(path, URDFError, "URDF file")
-    _check_structure(_parse(text, path), path)
+    _check_structure(_parse(text, path), path, floating_base)
     try:
-        model = pin.buildModelFromXML(text)
+        if floating_base:
+            model = pin.buildModelFromXML(text, pin.JointModelFreeFlyer(), FREE_FLYER)
+        else:
+            model = pin.buildModelFromXML(text)
     except (ValueError, RuntimeError) as exc:
         raise URDFError(f"Pinocchio rejected the URDF: {exc}", path) from None
     return model, path

@@ -199,6 +199,15 @@ class SolverError(CablekitError, RuntimeError):
         super().__init__(message)
 
 
+class SimulationError(CablekitError, RuntimeError):
+    """A simulation step that cannot be taken (an invalid cable state, a singular step).
+
+    A failed run (exit code 1).
+    """
+
+    exit_code: ClassVar[int] = 1
+
+
 class CatenaryError(CablekitError, ValueError):
     """Impossible catenary input (span <= 0, H <= 0, L0 shorter than the chord, NaN)."""
 

@@ -6,7 +6,7 @@ from cablekit.control.inverse_dynamics import (
     InverseDynamicsResult,
     inverse_dynamics,
 )
-from cablekit.control.simulation import Simulation, simulate
+from cablekit.control.simulation import Simulation, Stepper, simulate
 from cablekit.control.statics import weight_test
 from cablekit.control.stiffness import Stiffness, balancing_tensions, stiffness
 from cablekit.control.stiffness_planning import maximize_stiffness, stiffness_map
@@ -20,6 +20,7 @@ __all__ = [
     "TensionResult",
     "inverse_dynamics",
     "Simulation",
+    "Stepper",
     "Stiffness",
     "balancing_tensions",
     "maximize_stiffness",

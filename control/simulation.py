@@ -52,11 +52,11 @@ from scipy.linalg import lapack
 
 from cablekit import validate
 from cablekit.control.cable_forces import platform_wrench_derivative
-from cablekit.errors import ArgumentError, CablekitError, ConfigurationError
+from cablekit.errors import ArgumentError, CablekitError, ConfigurationError, SimulationError
 from cablekit.kinematics.cables import CABLE_MODELS, CableModel, Elastic, cable_model
 from cablekit.robots.robot import CableRobot, point_hessians
 
-__all__ = ["IVP_METHODS", "Integrator", "Simulation", "simulate"]
+__all__ = ["IVP_METHODS", "Integrator", "Simulation", "Stepper", "simulate"]
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
@@ -387,6 +387,76 @@ class _Dynamics:
             raise _Stop(f"the step matrix M + theta h D + (theta h)^2 K is singular at t = {time}")
         dq = h * (v + theta * dv)
         return np.asarray(pin.integrate(model, q, dq)), v + dv
+
+
+class _Held:
+    """Commanded unstretched lengths that a co-simulation sets before every step."""
+
+    def __init__(self, rest: FloatArray) -> None:
+        self.rest = rest
+
+    def at(self, j: int, time: float) -> FloatArray:
+        return self.rest
+
+    def anywhere(self, time: float) -> FloatArray:
+        return self.rest
+
+
+class Stepper:
+    """One step at a time of :func:`simulate`'s fixed-step integrator, for a co-simulation.
+
+    What :func:`simulate` runs over a time grid, for a caller that advances
+    other models between the steps (a twin stepping its emulated drives, whose
+    positions set the cables' unstretched lengths).
+
+    Args:
+        robot: The robot.
+        cable_model: As in :func:`simulate`.
+        damping: Cable dashpots [N s/m], a number or one per cable.
+        external: None, a constant ``(nv,)`` generalized force or a callable
+            ``(t, q, v) -> (nv,)``.
+
+    Raises:
+        As :func:`simulate` for its arguments.
+    """
+
+    def __init__(
+        self,
+        robot: CableRobot,
+        cable_model: str | CableModel = "elastic",
+        damping: ArrayLike = 0.0,
+        external: FloatArray | External | None = None,
+    ) -> None:
+        self.robot = robot
+        self._cables = _cables(robot, cable_model, _check_damping(robot, damping))
+        self._held = _Held(np.zeros(robot.num_cables))
+        self._dynamics = _Dynamics(robot, self._cables, self._held, external)  # type: ignore[arg-type]
+
+    def step(
+        self,
+        time: float,
+        q: FloatArray,
+        v: FloatArray,
+        unstretched: FloatArray,
+        h: float,
+        implicitness: float = 1.0,
+    ) -> tuple[FloatArray, FloatArray]:
+        """(q, v) after one step ``h`` [s] from ``(q, v)`` at ``time`` with these lengths [m].
+
+        Raises:
+            SimulationError: An invalid cable state or a singular step matrix
+                (the cable and the values in the message).
+        """
+        self._held.rest = np.asarray(unstretched, dtype=float)
+        try:
+            return self._dynamics.step(0, time, h, implicitness, q, v)
+        except _Stop as exc:
+            raise SimulationError(f"{self.robot.name} at t = {time:.6g} s: {exc}") from None
+
+    def tensions(self, q: FloatArray, v: FloatArray, unstretched: FloatArray) -> FloatArray:
+        """Cable tensions at one state ``(m,)`` [N] (dashpots included, 0 where slack)."""
+        out = self._cables.outputs(q[None], v[None], np.asarray(unstretched, dtype=float)[None])
+        return np.asarray(out.tensions[0])
 
 
 def _check_times(t: ArrayLike) -> FloatArray:

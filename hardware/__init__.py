@@ -31,6 +31,7 @@ from cablekit.hardware.sensors import (
     WordOrder,
 )
 from cablekit.hardware.telemetry import Telemetry, replay
+from cablekit.hardware.twin import Twin, TwinRig
 
 __all__ = [
     "C610Emulator",
@@ -45,6 +46,8 @@ __all__ = [
     "RunStatus",
     "SensorSlot",
     "Telemetry",
+    "Twin",
+    "TwinRig",
     "replay",
     "C610Group",
     "CablePlant",

@@ -102,13 +102,26 @@ class C610Emulator:
 
     def step(self, dt: float = 1e-3) -> None:
         """Apply waiting commands, advance the motors by ``dt`` [s], send feedback."""
-        while (message := self.bus.recv(timeout=0.0)) is not None:
-            self._apply(message)
+        self.receive()
         self.time += dt
-        for esc, motor in self.motors.items():
+        for motor in self.motors.values():
             target = self.rpm_per_ampere * motor.current
             motor.rpm += (target - motor.rpm) * min(1.0, dt / self.time_constant)
             motor.counts += motor.rpm / 60.0 * dt * COUNTS_PER_TURN
+        self.publish()
+
+    def receive(self) -> None:
+        """Apply the command frames waiting on the bus (the first part of :meth:`step`)."""
+        while (message := self.bus.recv(timeout=0.0)) is not None:
+            self._apply(message)
+
+    def publish(self) -> None:
+        """Send one feedback frame per answering ESC, stamped :attr:`time`.
+
+        The last part of :meth:`step`; a plant that moves the motors itself
+        calls :meth:`receive`, sets :attr:`motors` and :attr:`time`, then this.
+        """
+        for esc, motor in self.motors.items():
             angle = math.floor(motor.counts) % COUNTS_PER_TURN
             if esc in self.silent:
                 continue

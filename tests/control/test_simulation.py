@@ -328,3 +328,25 @@ def test_energy_of_the_bodies_is_pinocchios():
     length = 3.0 - q[0]
     strain = 1e5 * (length * np.log(length / 2.0) - length + 2.0)
     assert sim.energy[1] == pytest.approx(bodies + strain, rel=1e-12)
+
+
+def test_a_stepper_takes_simulates_steps(arm):
+    """Stepper.step, one step at a time, is simulate's fixed-step run (implicitness 1)."""
+    from cablekit.control import Stepper
+    from cablekit.control.statics import cable_springs
+
+    q_ref = arm.neutral() + 0.1
+    springs = cable_springs(arm, q_ref, np.full(arm.num_cables, 20.0))
+    t = np.arange(0.0, 0.02 + 1e-12, 1e-3)
+    sim = simulate(
+        arm, t, springs.rest_length, q_ref, cable_model=springs.model, damping=1.0,
+        implicitness=1.0,
+    )  # fmt: skip
+    stepper = Stepper(arm, springs.model, damping=1.0)
+    q, v = q_ref.copy(), np.zeros(arm.nv)
+    for k in range(1, len(t)):
+        q, v = stepper.step(t[k - 1], q, v, springs.rest_length, t[k] - t[k - 1])
+        np.testing.assert_allclose(q, sim.q[k], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(
+        stepper.tensions(q, v, springs.rest_length), sim.tensions[-1], rtol=1e-12
+    )

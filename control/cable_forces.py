@@ -37,6 +37,7 @@ __all__ = [
     "RoutedCables",
     "cable_forces",
     "cable_sums",
+    "cross_matrices",
     "end_values",
     "held_wrench",
     "incidence",
@@ -242,12 +243,17 @@ class HeldWrench(NamedTuple):
     geometry: PlatformGeometry
 
 
-def _cross_matrices(x: FloatArray) -> FloatArray:
-    """[x]x ``(..., 3, 3)`` of vectors ``(..., 3)``."""
-    out = np.zeros(x.shape + (3,))
-    out[..., 0, 1], out[..., 0, 2], out[..., 1, 2] = -x[..., 2], x[..., 1], -x[..., 0]
-    out[..., 1, 0], out[..., 2, 0], out[..., 2, 1] = x[..., 2], -x[..., 1], x[..., 0]
-    return out
+#: ``x @ _SKEW``, reshaped ``(..., 3, 3)``, is the cross-product matrix [x]x.
+_SKEW = np.zeros((3, 9))
+_SKEW[2, 1], _SKEW[1, 2], _SKEW[2, 3], _SKEW[0, 5], _SKEW[1, 6], _SKEW[0, 7] = (
+    -1.0, 1.0, 1.0, -1.0, -1.0, 1.0
+)  # fmt: skip
+
+
+def cross_matrices(x: FloatArray) -> FloatArray:
+    """[x]x ``(..., 3, 3)`` of vectors ``(..., 3)``: ``cross_matrices(a) @ b == a x b``."""
+    x = np.asarray(x, dtype=float)
+    return np.asarray((x @ _SKEW).reshape(x.shape[:-1] + (3, 3)))
 
 
 def platform_wrench_derivative(
@@ -265,7 +271,7 @@ def platform_wrench_derivative(
 
     Returns ``(..., 6)`` and ``(..., 6, 6)``; one pose or a batch.
     """
-    L = _cross_matrices(lever)
+    L = cross_matrices(lever)
     KL = stiffness @ L
     wrench = np.concatenate(
         [force.sum(axis=-2), (L @ force[..., None])[..., 0].sum(axis=-2)], axis=-1
@@ -274,7 +280,7 @@ def platform_wrench_derivative(
     d[..., :3, :3] = stiffness.sum(axis=-3)
     d[..., :3, 3:] = -KL.sum(axis=-3)
     d[..., 3:, :3] = (L @ stiffness).sum(axis=-3)
-    d[..., 3:, 3:] = (_cross_matrices(force) @ L - L @ KL).sum(axis=-3)
+    d[..., 3:, 3:] = (cross_matrices(force) @ L - L @ KL).sum(axis=-3)
     return wrench, d
 
 

@@ -44,6 +44,7 @@ from cablekit.control.cable_forces import (
     PlatformCables,
     cable_forces,
     cable_sums,
+    cross_matrices,
     end_values,
 )
 from cablekit.control.tension_distribution import TensionDistributor
@@ -76,11 +77,6 @@ MAX_HALVINGS = 8
 
 #: The straight-line model every solve starts from.
 _STRAIGHT = Straight()
-#: lever @ _SKEW, reshaped (3, 3), is the cross-product matrix [lever]x.
-_SKEW = np.zeros((3, 9))
-_SKEW[2, 1], _SKEW[1, 2], _SKEW[2, 3], _SKEW[0, 5], _SKEW[1, 6], _SKEW[0, 7] = (
-    -1.0, 1.0, 1.0, -1.0, -1.0, 1.0
-)  # fmt: skip
 #: The force rows of the per-cable wrench map, broadcast over the cables.
 _EYE = np.eye(3)[:, None, :]
 
@@ -409,7 +405,7 @@ def _one_pose(
     tau = pin.rnea(robot.model, robot.data, q, v, a)
     A, B, lever, jt = robot.platform_pose(q)
     m = len(A)
-    skew = (lever @ _SKEW).reshape(m, 3, 3)  # [lever_i]x
+    skew = cross_matrices(lever)  # [lever_i]x
     d = A - B
     length = np.sqrt(np.einsum("mk,mk->m", d, d))
     u = d / length[:, None]

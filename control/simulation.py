@@ -51,7 +51,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.linalg import lapack
 
 from cablekit import validate
-from cablekit.control.cable_forces import platform_wrench_derivative
+from cablekit.control.cable_forces import cross_matrices, platform_wrench_derivative
 from cablekit.errors import ArgumentError, CablekitError, ConfigurationError, SimulationError
 from cablekit.kinematics.cables import CABLE_MODELS, CableModel, Elastic, cable_model
 from cablekit.robots.robot import CableRobot, point_hessians
@@ -66,15 +66,6 @@ External = Callable[[float, FloatArray, FloatArray], ArrayLike]
 IVP_METHODS = ("RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
 #: Implicit solvers among them: they get the analytic Jacobian of the dynamics.
 _IMPLICIT = ("Radau", "BDF", "LSODA")
-#: ``x @ _SKEW`` is [x]x flattened row-major, for vectors x ``(..., 3)``.
-_SKEW = np.array(
-    [
-        [0, 0, 0, 0, 0, -1, 0, 1, 0],
-        [0, 0, 1, 0, 0, 0, -1, 0, 0],
-        [0, -1, 0, 1, 0, 0, 0, 0, 0],
-    ],
-    dtype=float,
-)
 #: An output interval is split into ceil(interval / dt - this) steps [-].
 _STEP_SLACK = 1e-9
 
@@ -194,7 +185,7 @@ class _PlatformCables:
             return _Forces(jt @ wrench, stiffness, np.zeros_like(stiffness))
         d = anchor - attach
         u = d / np.sqrt(np.einsum("mk,mk->m", d, d))[:, None]
-        lx = (lever @ _SKEW).reshape(-1, 3, 3)
+        lx = cross_matrices(lever)
         w = np.concatenate([u, (lx @ u[:, :, None])[:, :, 0]], axis=1)  # (m, 6) unit wrenches
         wj = w @ jt.T  # (m, nv): dl/dt = -wj v
         f_d = _dashpot(self.c, -(wj @ v), s.tension)
@@ -209,7 +200,7 @@ class _PlatformCables:
         """
         jv, jw = jac[:3], jac[3:]
         out = np.einsum("k,kjl->jl", wrench[:3], point_hessians(jv, jw))
-        moment_x = (wrench[3:] @ _SKEW).reshape(3, 3)
+        moment_x = cross_matrices(wrench[3:])
         return np.asarray(out + (jw.T @ (moment_x @ jw)) * self.below)
 
     def _invalid(

@@ -31,3 +31,14 @@ def test_platform_and_routed_forms_give_the_same_generalized_forces():
     )
     np.testing.assert_allclose(plat.platform_wrench(unit), W.sum(axis=2), atol=1e-12)
     assert np.isnan(routed.platform_wrench(state)).all()
+
+
+def test_cross_matrices_are_the_cross_product():
+    from cablekit.control.cable_forces import cross_matrices
+
+    rng = np.random.default_rng(4)
+    a, b = rng.normal(size=(2, 5, 7, 3))
+    np.testing.assert_array_equal(cross_matrices(a)[..., 0, 0], 0.0)
+    np.testing.assert_allclose(
+        (cross_matrices(a) @ b[..., None])[..., 0], np.cross(a, b), rtol=1e-14, atol=1e-14
+    )

@@ -39,6 +39,8 @@ class PolledSensor:
         name: The sensor's name.
         max_age: Oldest sample :meth:`read` returns [s].
         samples: Readings taken so far [-].
+        clock: The time base of the samples' stamps and ages [s] (a
+            simulated robot may set its simulated time).
     """
 
     def __init__(self, sensor: TensionSensor, max_age: float, clock: Callable[[], float]) -> None:
@@ -46,7 +48,7 @@ class PolledSensor:
         self.name = sensor.name
         self.max_age = max_age
         self.samples = 0
-        self._clock = clock
+        self.clock = clock
         self._value: float | None = None
         self._stamp: float | None = None
         self._error: BaseException | None = None
@@ -57,12 +59,12 @@ class PolledSensor:
         except HardwareError as exc:
             self._error = exc
             return
-        self._value, self._stamp, self._error = value, self._clock(), None
+        self._value, self._stamp, self._error = value, self.clock(), None
         self.samples += 1
 
     def age(self) -> float:
         """Age of the newest sample [s] (infinite before the first)."""
-        return math.inf if self._stamp is None else self._clock() - self._stamp
+        return math.inf if self._stamp is None else self.clock() - self._stamp
 
     def read(self) -> float:
         """The newest tension sample [N], without waiting.

@@ -130,7 +130,12 @@ class Rig(Closing):
         max_current: Command limit [A].
         plants: Cable -> emulated :class:`~cablekit.hardware.CablePlant` (emulated drives only).
         servers: The loopback Modbus servers (emulated sensors only), by line.
+        simulated: True when the robot itself is simulated (a twin): the
+            :class:`~cablekit.hardware.LoopRunner` then runs in lockstep with
+            it (simulated time, no waiting) instead of on the wall clock.
     """
+
+    simulated: bool = False
 
     def __init__(
         self,

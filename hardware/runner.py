@@ -29,6 +29,14 @@ SIGINT and SIGTERM (when run from the main thread) request it and the
 loop, woken from its sleep, sends them. The latency is measured from the
 request to the last zero-current frame sent on every bus.
 
+Lockstep: on a rig whose robot is simulated (:attr:`Rig.simulated`, a
+:class:`~cablekit.hardware.twin.TwinRig`) cycle ``k`` starts at the simulated
+time ``k / rate_hz`` without waiting for the wall clock: the simulation runs
+as fast as it can (faster or slower than real time, never skipping a
+period), the controller sees simulated time, and ``periods`` are the wall
+times the cycles took (so ``1 / (rate_hz * period_p50)`` is the real-time
+factor). Nothing else changes: the same controller, checks and watchdog.
+
 While running, BLAS is pinned to one thread (threadpoolctl) and the
 interpreter's thread switch interval is shortened to a twentieth of the
 period (the sensor threads give up the GIL in time); both are restored.
@@ -312,9 +320,11 @@ class LoopRunner:
         self.cycles = self.overruns = 0
         start = time.perf_counter()
         deadline = start
+        lockstep = rig.simulated
         try:
             for k in range(cycles):
-                self._wait(deadline)
+                if not lockstep:
+                    self._wait(deadline)
                 now = time.perf_counter()
                 if self._estop_at is not None:
                     status = RunStatus.ESTOP
@@ -324,7 +334,8 @@ class LoopRunner:
                     break
                 starts[k] = now
                 done = self.cycles = k + 1
-                if now - deadline >= period:
+                t = k * period if lockstep else now - start
+                if not lockstep and now - deadline >= period:
                     overruns += 1
                     self.overruns = overruns
                     deadline = now
@@ -339,7 +350,7 @@ class LoopRunner:
                         )
                     missed += measurements.missed if k else 0
                     rig.check(measurements)
-                    currents = self.controller(now - start, measurements)
+                    currents = self.controller(t, measurements)
                     with self._lock:
                         if self._estop_at is not None:
                             status = RunStatus.ESTOP
@@ -354,9 +365,9 @@ class LoopRunner:
                     status = RunStatus.FAULT
                     break
                 if self.telemetry is not None:
-                    self.telemetry.write(k, now - start, measurements, sent)
+                    self.telemetry.write(k, t, measurements, sent)
                 for sink in self.sinks:
-                    sink.write(k, now - start, measurements, sent)
+                    sink.write(k, t, measurements, sent)
         except BaseException:
             with self._lock:
                 self._zero()

@@ -45,6 +45,7 @@ Every assumed number is in :data:`PARAMETERS` with its source.
 from __future__ import annotations
 
 import math
+import time
 from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
@@ -101,6 +102,12 @@ PARAMETERS: dict[str, Parameter] = {
     "sensor_resolution": Parameter(0.01, "N", "assumed (the rig's emulated sensors)"),
     "step": Parameter(DRIVE_PERIOD, "s", "C610 feedback period (hardware.rig.DRIVE_PERIOD)"),
 }
+#: [s] longest wall time a twin step waits for the sensor pollers (TwinRig.tick)
+SENSOR_WAIT = 0.5
+#: [s] the twin's Modbus reply timeout (wall time: the loopback server's answer time is the
+#: host's, not the simulated sensor's; the simulation waits for it, see TwinRig.tick)
+SENSOR_TIMEOUT = 0.25
+
 # lead [m] and gear [-] are each cable's lead_mm and gear of the spec's [hardware] table.
 
 
@@ -203,11 +210,29 @@ class Twin:
         limit = _value("current_limit")
         self.currents[k] = min(limit, max(-limit, float(current)))
 
+    def silence(self, cable: str) -> None:
+        """Fault injection: ``cable``'s drive stops answering (no more feedback frames).
+
+        Raises:
+            HardwareError: An unknown cable, or no rig attached (:meth:`rig`).
+        """
+        k = self.index(cable)
+        for emulator, slots in self._emulators:
+            for esc, index in slots:
+                if index == k:
+                    emulator.silent.add(esc)
+                    return
+        raise HardwareError(f"twin: no rig attached to silence {cable}'s drive (Twin.rig())")
+
     def set_tip_mass(self, mass: float) -> None:
         """Hang ``mass`` [kg] at the tool (weight only; 0 removes it)."""
         if not (math.isfinite(mass) and mass >= 0):
             raise HardwareError(f"tip mass = {mass!r} kg; valid: finite and >= 0")
         self.tip_mass = float(mass)
+
+    def clock(self) -> float:
+        """The simulated time [s] (the rig's sensor clock)."""
+        return self.time
 
     def _external(self, time: float, q: FloatArray, v: FloatArray) -> FloatArray:
         force = self.push + np.array([0.0, 0.0, -self.tip_mass * self.robot.gravity])
@@ -304,7 +329,9 @@ class Twin:
             seed: Added to each sensor's noise seed.
         """
         noise = _value("sensor_noise") if sensor_noise is None else float(sensor_noise)
-        rig = TwinRig.from_spec(self.robot, rate_hz=rate_hz, sensor_noise=noise)
+        rig = TwinRig.from_spec(
+            self.robot, rate_hz=rate_hz, sensor_noise=noise, sensor_timeout=SENSOR_TIMEOUT
+        )
         if not isinstance(rig, TwinRig):  # from_spec builds cls
             rig.close()
             raise HardwareError("Rig.from_spec did not build a TwinRig")
@@ -341,9 +368,13 @@ class TwinCable(CablePlant):
 
 
 class TwinRig(Rig):
-    """A :class:`~cablekit.hardware.Rig` whose arm is a :class:`Twin`: :meth:`tick` steps it."""
+    """A :class:`~cablekit.hardware.Rig` whose arm is a :class:`Twin`: :meth:`tick` steps it.
+
+    :class:`~cablekit.hardware.LoopRunner` runs it in lockstep (simulated time).
+    """
 
     twin: Twin | None = None
+    simulated = True
 
     def attach(self, twin: Twin, noise: float, seed: int = 0) -> None:
         """Route this rig's emulated drives and sensors to ``twin`` (done by :meth:`Twin.rig`)."""
@@ -370,16 +401,31 @@ class TwinRig(Rig):
                     seed=seed + slot.line * 256 + slot.unit,
                 )
                 server.readings[slot.unit] = sensor.read
+        for polled in self.sensors.values():
+            polled.clock = twin.clock  # sample ages in simulated time
         self.twin = twin
 
     def tick(self, dt: float) -> None:
-        """Step the twin (drives and arm) by ``dt`` [s] in 1 ms steps."""
-        if self.twin is None:
+        """Step the twin (drives and arm) by ``dt`` [s] in 1 ms steps.
+
+        The sensors are read over the loopback Modbus lines by their pollers'
+        threads in wall time while the twin runs in simulated time; so that a
+        busy machine slows the simulation instead of aging the samples, the
+        step first waits (at most :data:`SENSOR_WAIT` of wall time) until no
+        sample is older than half its limit in simulated time. A sensor that
+        stays silent still times out.
+        """
+        twin = self.twin
+        if twin is None:
             super().tick(dt)
             return
+        deadline = time.monotonic() + SENSOR_WAIT
+        for polled in self.sensors.values():
+            while polled.age() > 0.5 * polled.max_age and time.monotonic() < deadline:
+                time.sleep(1e-4)
         steps = max(1, int(round(dt / DRIVE_PERIOD)))
         for _ in range(steps):
-            self.twin.step(dt / steps)
+            twin.step(dt / steps)
 
     def close(self) -> None:
         """Zero every drive and close everything; the twin keeps its state (idempotent)."""

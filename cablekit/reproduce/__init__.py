@@ -29,6 +29,7 @@ STUDIES: dict[str, Study] = {
     "cdpr": Study("cablekit.reproduce.cdpr", "seed 000: cdpr6 straight vs catenary ID (+ cogiro8)"),
     "arm": Study("cablekit.reproduce.arm", "seed 002: arm8 placo IK, stiffness map, weight test"),
     "tension": Study("cablekit.reproduce.tension", "seed 002: tension hold/steps, emulated C610"),
+    "twin": Study("cablekit.reproduce.twin", "seed 002: the arm's closed-loop twin, 4 experiments"),
     "forward": Study(
         "cablekit.reproduce.forward", "pose from cable lengths (FK) and open-loop simulation"
     ),

@@ -1,6 +1,14 @@
-"""Inverse dynamics, tension distribution, stiffness, admittance and simulation."""
+"""Inverse dynamics, tensions, stiffness, admittance, simulation and the arm's controller."""
 
 from cablekit.control.admittance import Admittance
+from cablekit.control.arm_control import (
+    ArmController,
+    CableReference,
+    LoopGains,
+    cable_reference,
+    hold_reference,
+    stiffening,
+)
 from cablekit.control.inverse_dynamics import (
     CableModelKind,
     InverseDynamicsResult,
@@ -14,6 +22,12 @@ from cablekit.control.tension_distribution import TensionDistributor, TensionRes
 
 __all__ = [
     "Admittance",
+    "ArmController",
+    "CableReference",
+    "LoopGains",
+    "cable_reference",
+    "hold_reference",
+    "stiffening",
     "CableModelKind",
     "InverseDynamicsResult",
     "TensionDistributor",

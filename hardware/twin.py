@@ -161,7 +161,8 @@ class Twin:
             if not bal.feasible[0]:
                 raise HardwareError(f"Twin: no home tensions balance gravity: {bal.reason[0]}")
             tensions = bal.tensions[0]
-        self.springs = cable_springs(robot, self.q_home, tensions)
+        self.home_tensions = np.asarray(tensions, dtype=float).copy()  #: at home [N]
+        self.springs = cable_springs(robot, self.q_home, self.home_tensions)
         self.home_rest = self.springs.rest_length.copy()  #: L0(home) [m]
         c = _value("cable_damping") if damping is None else damping
         self.damping = np.broadcast_to(np.asarray(c, dtype=float), (m,)).copy()

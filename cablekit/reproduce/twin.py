@@ -152,12 +152,6 @@ def _timed(numbers: dict[str, Any], rec: Record) -> Record:
     return rec
 
 
-def _home_tensions(twin: Twin) -> FloatArray:
-    robot = twin.robot
-    lengths = robot.cable_lengths(twin.q_home)
-    return np.asarray(twin.springs.model.run_tension(lengths, twin.home_rest))
-
-
 def _move_reference(twin: Twin, t_min: float = 5.0) -> tuple[CableReference, NDArray[np.bool_]]:
     """The hold - bend - hold reference and the path's acceleration flag per sample."""
     robot = twin.robot
@@ -170,7 +164,7 @@ def _move_reference(twin: Twin, t_min: float = 5.0) -> tuple[CableReference, NDA
     qs = np.vstack([np.repeat(q0[None], before, 0), move.joints.p, np.repeat(q1[None], after, 0)])
     t = np.arange(len(qs)) * DT
     accel = np.r_[np.zeros(before), np.abs(move.joints.a).max(axis=1) > 1e-12, np.zeros(after)]
-    ref = cable_reference(robot, t, qs, q_home=q0, home_tensions=_home_tensions(twin), t_min=t_min)
+    ref = cable_reference(robot, t, qs, q_home=q0, home_tensions=twin.home_tensions, t_min=t_min)
     return ref, accel.astype(bool)
 
 
@@ -243,7 +237,7 @@ def _tension(out: Path, plots: bool, numbers: dict[str, Any]) -> list[str]:
     k = twin.index(TENSION_CABLE)
     duration = HOLD_SECONDS + STEP_PERIOD * len(STEP_LEVELS)
     t = np.arange(int(round(duration / DT)) + 1, dtype=float) * DT
-    home = _home_tensions(twin)
+    home = twin.home_tensions
     base = hold_reference(robot, twin.q_home, home, q_home=twin.q_home, home_tensions=home)
     f = np.repeat(base.tension, len(t), 0)
     f[:, k] = _tension_levels(t)
@@ -322,7 +316,7 @@ def _tension(out: Path, plots: bool, numbers: dict[str, Any]) -> list[str]:
 
 def _static_run(rho: float, tensions: FloatArray | None) -> tuple[FloatArray, Twin, Record]:
     twin = Twin("arm8", tensions=tensions)
-    home = _home_tensions(twin)
+    home = twin.home_tensions
     ref = hold_reference(twin.robot, twin.q_home, home, q_home=twin.q_home, home_tensions=home)
     before = twin.tool_position.copy()
 
@@ -342,7 +336,7 @@ def _static(out: Path, plots: bool, numbers: dict[str, Any]) -> list[str]:
     normal, twin, rec_n = _static_run(0.0, None)
     stiff, _, rec_s = _static_run(plan.loop_gain, plan.tensions)
     _timed(numbers, rec_n), _timed(numbers, rec_s)
-    wt = weight_test(robot, q, TIP_MASS, tensions=_home_tensions(twin))
+    wt = weight_test(robot, q, TIP_MASS, tensions=twin.home_tensions)
     agree = float(np.abs(normal - wt.displacement).max())
     g = robot.gravity
     with atomic_write(out / "twin_static.csv") as fh:
@@ -381,7 +375,15 @@ def _static(out: Path, plots: bool, numbers: dict[str, Any]) -> list[str]:
         f"stiffened {np.linalg.norm(stiff) * 1e3:.3f} mm (ratio "
         f"{np.linalg.norm(normal) / np.linalg.norm(stiff):.2f}; model k_z {plan.k_z_normal:.0f}"
         f" -> {plan.k_z:.0f} N/m, mg/k_z = {TIP_MASS * g / plan.k_z_normal * 1e3:.3f} -> "
-        f"{TIP_MASS * g / plan.k_z * 1e3:.3f} mm); seed 1.56 -> 0.46 mm"
+        f"{TIP_MASS * g / plan.k_z * 1e3:.3f} mm); seed 1.56 -> 0.46 mm",
+        "stiffening, as the stiffness model chose it at q = 0: pretension "
+        f"{plan.t_min:g} N of "
+        + ", ".join(f"{p:g} N: {kz:.0f} N/m" for p, kz in plan.candidates)
+        + f" (k_z with rho = {plan.loop_gain:g}: more pretension compresses the straight arm and "
+        f"lowers k_z), loop gain rho = {plan.loop_gain:g} (k_z grows with rho; 0.5 keeps a gain "
+        f"margin of 2); it raises the loaded cables' tension: peak "
+        f"{rec_n.true_tension[-1].max():.1f} N normal, {rec_s.true_tension[-1].max():.1f} N "
+        "stiffened",
     ]
 
 
@@ -495,6 +497,16 @@ def _fault(out: Path, plots: bool, numbers: dict[str, Any]) -> list[str]:
         "tip_speed_at_end_m_s": tip_speed,
         "finite": bool(np.isfinite(after_z).all()),
     }
+    if plots:
+        fig = new_figure(figsize=(6, 3.5))
+        ax = fig.subplots()
+        ax.plot(rec.t, rec.tip[:, 2] * 1e3, label="closed loop")
+        ax.plot(after_t, np.array(after_z) * 1e3, label="after the fault (0 A)")
+        ax.axvline(FAULT_AT, color="k", ls=":", lw=0.8, label=f"{FAULT_CABLE}'s drive silenced")
+        ax.set(xlabel="t [s]", ylabel="tip z [mm]", title="twin: drive fault mid-move (100 g)")
+        ax.legend()
+        fig.tight_layout()
+        save_figure(fig, out / "twin_fault.png", dpi=90)
     latency = math.nan if result.zero_latency is None else result.zero_latency * 1e3
     return [
         f"fault: {FAULT_CABLE}'s drive silenced at t = {FAULT_AT:g} s: {result.status.value} "

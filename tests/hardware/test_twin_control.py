@@ -34,11 +34,6 @@ def arm8():  # type: ignore[no-untyped-def]
     return load_robot("arm8")
 
 
-def _home(twin: Twin) -> np.ndarray:
-    lengths = twin.robot.cable_lengths(twin.q_home)
-    return np.asarray(twin.springs.model.run_tension(lengths, twin.home_rest))
-
-
 def test_reference_interpolates_and_holds_past_the_end() -> None:
     t = np.arange(4) * 0.5
     travel = np.arange(8.0).reshape(4, 2)
@@ -107,7 +102,7 @@ def test_controller_refuses_bad_parameters() -> None:
 
 def _static_sag(rho: float) -> tuple[np.ndarray, Twin]:
     twin = Twin("arm8")
-    home = _home(twin)
+    home = twin.home_tensions
     ref = hold_reference(twin.robot, twin.q_home, home, q_home=twin.q_home, home_tensions=home)
     controller = ArmController(ref, twin.springs.stiffness, DT, stiffening=rho, wn=10.0)
     times: list[float] = []
@@ -131,7 +126,7 @@ def _static_sag(rho: float) -> tuple[np.ndarray, Twin]:
 
 def test_static_stiffness_normal_is_weight_test_and_stiffened_is_smaller() -> None:
     normal, twin = _static_sag(0.0)
-    wt = weight_test(twin.robot, twin.q_home, 0.1, tensions=_home(twin))
+    wt = weight_test(twin.robot, twin.q_home, 0.1, tensions=twin.home_tensions)
     assert np.abs(normal - wt.displacement).max() < 1e-6  # the twin and the statics agree
     stiff, _ = _static_sag(0.5)
     assert np.linalg.norm(stiff) < 0.6 * np.linalg.norm(normal)
@@ -146,7 +141,11 @@ def test_a_silent_drive_mid_move_zeroes_every_drive_and_the_twin_carries_on() ->
     q1[[1, 2, 5, 6]] = -0.1
     move = plan_arm_move(twin.robot, twin.q_home, q1, dt=DT)
     ref = cable_reference(
-        twin.robot, move.joints.t, move.joints.p, q_home=twin.q_home, home_tensions=_home(twin)
+        twin.robot,
+        move.joints.t,
+        move.joints.p,
+        q_home=twin.q_home,
+        home_tensions=twin.home_tensions,
     )
     controller = ArmController(ref, twin.springs.stiffness, DT)
 

@@ -48,7 +48,7 @@ from cablekit.control.arm_control import (
 from cablekit.control.statics import weight_test
 from cablekit.hardware import LoopRunner, RunResult
 from cablekit.hardware.twin import Twin
-from cablekit.io import atomic_write, new_figure, save_figure, write_table, write_text
+from cablekit.io import new_figure, save_figure, write_rows, write_table, write_text
 from cablekit.kinematics import plan_arm_move
 
 DESCRIPTION = "seed 002: the closed-loop twin (speeds, tension, static and dynamic stiffness)"
@@ -339,12 +339,13 @@ def _static(out: Path, plots: bool, numbers: dict[str, Any]) -> list[str]:
     wt = weight_test(robot, q, TIP_MASS, tensions=twin.home_tensions)
     agree = float(np.abs(normal - wt.displacement).max())
     g = robot.gravity
-    with atomic_write(out / "twin_static.csv") as fh:
-        fh.write("load_kg,mode,dx_m,dy_m,dz_m,displacement_m\n")
-        for mode, d in (("normal", normal), ("stiffened", stiff)):
-            fh.write(f"0,{mode},0,0,0,0\n")
-            fh.write(f"{TIP_MASS:g},{mode},{d[0]:.17g},{d[1]:.17g},{d[2]:.17g},"
-                     f"{np.linalg.norm(d):.17g}\n")  # fmt: skip
+    rows: list[list[object]] = []
+    for mode, d in (("normal", normal), ("stiffened", stiff)):
+        rows.append([0.0, mode, 0.0, 0.0, 0.0, 0.0])
+        rows.append([TIP_MASS, mode, *map(float, d), float(np.linalg.norm(d))])
+    write_rows(
+        out / "twin_static.csv", ["load_kg", "mode", "dx_m", "dy_m", "dz_m", "displacement_m"], rows
+    )
     numbers["static"] = {
         "normal_m": float(np.linalg.norm(normal)),
         "stiffened_m": float(np.linalg.norm(stiff)),
@@ -557,9 +558,7 @@ def run(out: Path, plots: bool = True) -> str:
     lines += _dynamic(out, plots, numbers, unloaded)
     lines += _fault(out, plots, numbers)
     table = _summary_table(numbers)
-    with atomic_write(out / "twin_summary.csv") as fh:
-        for row in table:
-            fh.write(",".join(f'"{c}"' for c in row) + "\n")
+    write_rows(out / "twin_summary.csv", table[0], table[1:])
     width = [max(len(r[i]) for r in table) for i in range(3)]
     lines.append("")
     lines += ["  ".join(c.ljust(w) for c, w in zip(r[:3], width)) + "  " + r[3] for r in table]

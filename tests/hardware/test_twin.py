@@ -56,12 +56,18 @@ def test_the_rig_runs_a_hold_tension_loop_on_the_twin() -> None:
     assert (twin.currents == 0.0).all()  # zeroed at the end
 
 
-@pytest.mark.xfail(strict=True, reason="12 cables at 5 N do not balance gravity: the arm moves")
-def test_hold_tension_ends_within_half_a_newton() -> None:
+def test_a_tension_only_hold_lets_the_arm_fall() -> None:
+    """12 cables held at 5 N do not balance gravity: with no position loop the arm drops.
+
+    (What the controller stack of control.arm_control is for: tests/hardware/test_twin_control.py.)
+    """
     twin = Twin("arm8")
+    p0 = twin.tool_position.copy()
     with twin.rig() as rig:
-        LoopRunner(rig, HoldTension(5.0), 500.0, handle_signals=False).run(1.0)
-    np.testing.assert_allclose(twin.tensions, 5.0, atol=0.5)
+        result = LoopRunner(rig, HoldTension(5.0), 500.0, handle_signals=False).run(1.0)
+    assert result.status is RunStatus.DONE, result.fault
+    assert twin.tool_position[2] - p0[2] < -0.01  # more than 10 mm down
+    assert np.isfinite(twin.tensions).all()
 
 
 def test_bad_input_raises_cablekit_errors() -> None:

@@ -1,9 +1,17 @@
 """Telemetry of a rig run that loses nothing: decoded CSV, raw CAN logs, and their replay.
 
 :class:`Telemetry` writes ``decoded.csv`` through :class:`~cablekit.hardware.CsvLog`
-(one row per cycle, handed to the OS at least every ``max_delay`` = 0.5 s,
-so a ``kill -9`` loses at most that) and each bus' raw traffic, every frame
-received and sent, through python-can's own ``can.Logger`` (BLF or ASC).
+(one row per cycle) and each bus' raw traffic, every frame received and
+sent, through python-can's own writers (BLF or ASC). Both are handed to the
+OS together (the raw frames first) at the first row and then whenever a row
+comes ``max_delay`` = 0.5 s after the last flushed one (by its ``t``) or
+0.5 s of wall time have passed, so a ``kill -9`` loses less than 0.5 s of
+rows and of raw frames, and leaves files that read: whole CSV rows, ASC
+lines, BLF containers (barring a kill inside a write call itself).
+python-can's BLF writer would otherwise hold up to 128 KiB of frames in
+memory, some 0.4 s of a 6-drive bus and more on a quieter one; the BLF
+header keeps its placeholder sizes, which python-can's reader ignores,
+until :meth:`Telemetry.close`.
 
 :func:`replay` decodes raw logs back into the CAN columns of
 ``decoded.csv`` (travel, speed, reported current, command) the way the rig
@@ -15,7 +23,9 @@ first cycle). Commands come back quantised to the C610's 1 mA.
 
 from __future__ import annotations
 
+import math
 import struct
+import time
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -40,16 +50,20 @@ class Telemetry(Closing):
     """Decoded samples to CSV (flushed at least every 0.5 s) and each bus' raw CAN traffic.
 
     Files in ``directory``: ``decoded.csv`` (:data:`decoded_columns`) and
-    ``raw-<bus>.<raw_format>`` written by python-can's ``can.Logger`` (every
-    frame received and sent on that bus). :func:`replay` decodes the raw logs
-    back into the CAN columns of ``decoded.csv``.
+    ``raw-<bus>.<raw_format>`` written by python-can's ``BLFWriter`` or
+    ``ASCWriter`` (every frame received and sent on that bus). :func:`replay`
+    decodes the raw logs back into the CAN columns of ``decoded.csv``.
 
     Args:
         rig: The rig whose buses are recorded (attached at once: open the
             telemetry before the run, after the rig).
         directory: Folder to write (created).
         raw_format: ``"blf"`` or ``"asc"``.
-        max_delay: Longest a decoded row waits for its flush [s].
+        max_delay: Longest a decoded row (and a raw frame) waits for its flush [s].
+
+    Raises:
+        HardwareError: An unknown ``raw_format``, a ``max_delay`` not finite and
+            > 0, or a file that cannot be written.
     """
 
     def __init__(
@@ -67,25 +81,66 @@ class Telemetry(Closing):
         self.log = CsvLog(
             self.directory / "decoded.csv", self.columns, flush_every=10**9, max_delay=max_delay
         )
+        self.max_delay = self.log.max_delay
         self.raw: dict[str, Path] = {}
-        self._loggers: list[can.Listener] = []
+        self._loggers: list[can.BLFWriter | can.ASCWriter] = []
+        kind = can.BLFWriter if raw_format == "blf" else can.ASCWriter
         for bus, group in rig.groups.items():
             path = self.directory / f"raw-{bus}.{raw_format}"
-            writer = can.Logger(str(path))
+            try:
+                writer = kind(str(path))
+            except OSError as exc:
+                self.close()
+                raise HardwareError(f"cannot write the raw log {path}: {exc.strerror}") from None
             self.raw[bus] = path
             self._loggers.append(writer)
             group.recorder = writer
+        self._flushed_t = math.inf  # t of the last flushed row (inf: none yet)
+        self._deadline = time.monotonic() + self.max_delay
+        self._flush_raw()  # the headers: a run killed before its first row still reads
 
     def write(self, cycle: int, t: float, m: Measurements, sent: NDArray[np.float64]) -> None:
         """One decoded row."""
         row: list[object] = [cycle, t]
         for k in range(len(self.rig.cables)):
             row += [m.travel[k], m.speed[k], m.current[k], sent[k], m.tension[k]]
+        due = (
+            not self._flushed_t <= t < self._flushed_t + self.max_delay
+            or time.monotonic() >= self._deadline
+        )
+        if due:
+            self._flush_raw()  # this cycle's frames are recorded already: raw first
         self.log.write(row)
+        if due:
+            self._flush_rows()
+            self._flushed_t = t
 
     def flush(self) -> None:
-        """Hand the decoded rows to the OS."""
+        """Hand the raw frames, then the decoded rows, to the OS.
+
+        Raises:
+            HardwareError: A write fails (disk full, file gone).
+        """
+        self._flush_raw()
+        self._flush_rows()
+
+    def _flush_rows(self) -> None:
+        self._deadline = time.monotonic() + self.max_delay
         self.log.flush()
+
+    def _flush_raw(self) -> None:
+        import can
+
+        for writer in self._loggers:
+            if writer.file.closed:
+                continue
+            try:
+                if isinstance(writer, can.BLFWriter):
+                    # python-can 4.6 has no public flush: the pending container, compressed
+                    writer._flush()
+                writer.file.flush()
+            except OSError as exc:
+                raise HardwareError(f"cannot write a raw log: {exc.strerror}") from None
 
     def close(self) -> None:
         """Detach from the buses, flush and close every file (idempotent)."""
@@ -122,6 +177,7 @@ def replay(
             different numbers of cycles.
     """
     import can
+    from can.io.blf import BLFParseError
 
     per_bus: dict[str, NDArray[np.float64]] = {}
     for bus, path in raw.items():
@@ -143,7 +199,7 @@ def replay(
         try:
             reader = can.LogReader(str(path))
             messages = list(reader)
-        except (OSError, ValueError, struct.error) as exc:
+        except (OSError, ValueError, struct.error, BLFParseError) as exc:
             raise HardwareError(f"cannot read the raw log {path}: {exc}") from None
         for message in messages:
             if message.is_error_frame or message.is_extended_id or message.is_remote_frame:

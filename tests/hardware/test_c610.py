@@ -102,7 +102,8 @@ def test_group_drives_emulated_escs_and_fails_safe(buses: tuple[can.BusABC, can.
     host, drives = buses
     emulator = C610Emulator(drives, [1, 2, 5, 6])
     with pytest.raises(RuntimeError, match="boom"):
-        with C610Group(host, [1, 2, 5, 6]) as group:
+        # max_age: the wall time between two steps of this loop on a loaded machine
+        with C610Group(host, [1, 2, 5, 6], max_age=0.1) as group:
             emulator.step()
             group.read_feedback()
             group.home()  # the first reading is only known within one rotor turn

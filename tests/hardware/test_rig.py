@@ -26,7 +26,9 @@ RATE = 500.0
 
 @pytest.fixture
 def rig():
-    with Rig.from_spec("arm8") as r:
+    # Sensor limits loose enough for a loaded machine (the sensor thread's wall-clock
+    # delays are not under test); test_sensor_timeout's 0.2 s delay still exceeds them.
+    with Rig.from_spec("arm8", sensor_timeout=0.1, sensor_age_margin=10) as r:
         for poller in r.pollers:
             poller.wait_ready(5.0)
         yield r

@@ -62,6 +62,7 @@ from cablekit.hardware.emulator import EmulatedGroup
 from cablekit.hardware.motors import C610Group
 from cablekit.hardware.plant import CablePlant, SimulatedTensionSensor
 from cablekit.hardware.polling import PolledSensor, SensorPoller
+from cablekit.hardware.sensor_host import LineSpec, SensorHost
 from cablekit.hardware.sensors import ModbusTensionSensor, RegisterMap
 
 if TYPE_CHECKING:
@@ -129,7 +130,10 @@ class Rig(Closing):
         travel_limits: Soft travel limits ``(low, high)`` from home [m].
         max_current: Command limit [A].
         plants: Cable -> emulated :class:`~cablekit.hardware.CablePlant` (emulated drives only).
-        servers: The loopback Modbus servers (emulated sensors only), by line.
+        servers: The loopback Modbus servers (emulated sensors only), by line
+            (their ``delay`` and ``corrupt_crc`` inject faults).
+        host: The sensor process (:class:`~cablekit.hardware.sensor_host.SensorHost`),
+            or ``None`` when the sensors are polled by threads of this process.
         simulated: True when the robot itself is simulated (a twin): the
             :class:`~cablekit.hardware.LoopRunner` then runs in lockstep with
             it (simulated time, no waiting) instead of on the wall clock.
@@ -152,8 +156,9 @@ class Rig(Closing):
         bus_loads: Mapping[str, budget.BusLoad],
         line_budgets: Mapping[int, budget.LineBudget],
         plants: Mapping[str, CablePlant] | None = None,
-        servers: Mapping[int, LoopbackModbusServer] | None = None,
+        servers: Mapping[int, Any] | None = None,
         buses: Sequence[can.BusABC] = (),
+        host: SensorHost | None = None,
     ) -> None:
         self.name = name
         self.hardware = hardware
@@ -174,6 +179,13 @@ class Rig(Closing):
         self.plants = dict(plants or {})
         self.servers = dict(servers or {})
         self._buses = list(buses)
+        self.host = host
+        #: the cables whose plant tension the host's emulated sensors read, in its order
+        self._published = (
+            [sensor.name for sensor in host.sensors if sensor.name in self.plants]
+            if host is not None
+            else []
+        )
         self.closed = False
         index = {c: k for k, c in enumerate(self.cables)}
         #: per bus: the cable indices in the group's ESC order
@@ -203,6 +215,8 @@ class Rig(Closing):
         sensor_noise: float = 0.02,
         check_budget: bool = True,
         sensor_age_margin: float = 3.0,
+        sensor_process: bool = True,
+        sensor_nice: int = 10,
     ) -> Rig:
         """The rig of ``robot`` (a :class:`~cablekit.robots.CableRobot`, a bundled name or a spec).
 
@@ -226,6 +240,12 @@ class Rig(Closing):
                 budgeted age is a fault [-] (>= 1).
             check_budget: Refuse a bus that cannot carry its load (turn off only
                 to time emulated buses, which have no bit budget).
+            sensor_process: Poll the sensors (and run the emulated ones) in a
+                child process (:class:`~cablekit.hardware.sensor_host.SensorHost`):
+                the loop's process then has its core to itself (p99 jitter at
+                500 Hz 0.4-0.96 ms with poller threads beside the loop). ``False``:
+                poller threads in this process (what a simulated rig in lockstep uses).
+            sensor_nice: Niceness of that process (0..19; see ``SensorHost``).
 
         Raises:
             HardwareError: No ``[hardware]`` table, a bus over budget (with the
@@ -291,6 +311,8 @@ class Rig(Closing):
             sensor_timeout=sensor_timeout,
             sensor_noise=sensor_noise,
             sensor_age_margin=max(1.0, float(sensor_age_margin)),
+            sensor_process=bool(sensor_process),
+            sensor_nice=sensor_nice,
         )
 
     # -- names -----------------------------------------------------------------------
@@ -326,12 +348,24 @@ class Rig(Closing):
     # -- the cycle -------------------------------------------------------------------
 
     def tick(self, dt: float) -> None:
-        """Advance the emulated drives by ``dt`` [s] in 1 ms steps (no-op on real drives)."""
+        """Advance the emulated drives by ``dt`` [s] in 1 ms steps (no-op on real drives).
+
+        Emulated sensors in a :class:`~cablekit.hardware.sensor_host.SensorHost`
+        then get the plants' new tensions.
+        """
         steps = max(1, int(round(dt / DRIVE_PERIOD)))
         for group in self.groups.values():
             if isinstance(group, EmulatedGroup):
                 for _ in range(steps):
                     group.emulator.step(dt / steps)
+        self.publish()
+
+    def publish(self) -> None:
+        """Hand the emulated plants' tensions to the sensor host's emulated sensors."""
+        host = self.host
+        if host is not None and self._published:
+            plants = self.plants
+            host.publish([plants[c].tension for c in self._published])
 
     def read(self) -> Measurements:
         """The newest feedback of every drive and the newest sample of every sensor.
@@ -499,6 +533,7 @@ def _build(cls: type[Rig], robot: CableRobot, hardware: HardwareSpec, **options:
     servers: dict[int, LoopbackModbusServer] = {}
     pollers: list[SensorPoller] = []
     sensors: dict[str, PolledSensor] = {}
+    sensor_host: SensorHost | None = None
     rig_id = f"cablekit-rig-{os.getpid()}-{next(_rigs)}"
     lengths = robot.cable_lengths(robot.neutral())
     try:
@@ -549,60 +584,97 @@ def _build(cls: type[Rig], robot: CableRobot, hardware: HardwareSpec, **options:
             raise HardwareError(
                 f"serial = {list(ports)}; valid: one port per RS485 line ({hardware.sensor_lines})"
             )
-        for line, line_budget in lines.items():
-            on_line = hardware.on_line(line)
-            timeout = float(options["sensor_timeout"])
-            if ports is None:
-                readers = {}
-                for name, h in on_line.items():
-                    if name not in plants:
-                        raise HardwareError(
-                            f"emulated sensors need emulated drives (cable {name}); valid: "
-                            "serial=[...] with real drives"
-                        )
-                    simulated = SimulatedTensionSensor(
-                        plants[name],
-                        name,
-                        noise=options["sensor_noise"],
+        if options["sensor_process"]:
+            specs = []
+            for line, line_budget in lines.items():
+                on_line = hardware.on_line(line)
+                if ports is None:
+                    for name in on_line:
+                        if name not in plants:
+                            raise HardwareError(
+                                f"emulated sensors need emulated drives (cable {name}); valid: "
+                                "serial=[...] with real drives"
+                            )
+                specs.append(
+                    LineSpec(
+                        names=tuple(on_line),
+                        units=tuple(h.sensor_unit for h in on_line.values()),
+                        register_map=register_map,
+                        timeout=float(options["sensor_timeout"]),
+                        max_age=options["sensor_age_margin"] * line_budget.max_age,
+                        period=line_budget.sensors * line_budget.transaction_time,
+                        serial=None if ports is None else ports[line],
+                        baudrate=int(hardware.sensor_baud),
+                        noise=float(options["sensor_noise"]),
                         resolution=0.01,
-                        seed=h.sensor_line * 256 + h.sensor_unit,
+                        seeds=tuple(h.sensor_line * 256 + h.sensor_unit for h in on_line.values()),
                     )
-                    readers[h.sensor_unit] = simulated.read
-                server = servers[line] = LoopbackModbusServer(readers, register_map)
-                from pymodbus import FramerType
-                from pymodbus.client import ModbusTcpClient
+                )
+            sensor_host = SensorHost(specs, nice=options["sensor_nice"])
+            pollers.append(sensor_host)  # type: ignore[arg-type]
+            servers.update(sensor_host.servers)  # type: ignore[arg-type]
+            sensors.update({s.name: s for s in sensor_host.sensors})  # type: ignore[misc]
+            if ports is None:
+                sensor_host.publish([plants[s.name].tension for s in sensor_host.sensors])
+        else:
+            for line, line_budget in lines.items():
+                on_line = hardware.on_line(line)
+                timeout = float(options["sensor_timeout"])
+                if ports is None:
+                    readers = {}
+                    for name, h in on_line.items():
+                        if name not in plants:
+                            raise HardwareError(
+                                f"emulated sensors need emulated drives (cable {name}); valid: "
+                                "serial=[...] with real drives"
+                            )
+                        simulated = SimulatedTensionSensor(
+                            plants[name],
+                            name,
+                            noise=options["sensor_noise"],
+                            resolution=0.01,
+                            seed=h.sensor_line * 256 + h.sensor_unit,
+                        )
+                        readers[h.sensor_unit] = simulated.read
+                    server = servers[line] = LoopbackModbusServer(readers, register_map)
+                    from pymodbus import FramerType
+                    from pymodbus.client import ModbusTcpClient
 
-                client: Any = ModbusTcpClient(
-                    "127.0.0.1", port=server.port, framer=FramerType.RTU, timeout=timeout, retries=0
-                )
-            else:
-                from pymodbus import FramerType
-                from pymodbus.client import ModbusSerialClient
+                    client: Any = ModbusTcpClient(
+                        "127.0.0.1",
+                        port=server.port,
+                        framer=FramerType.RTU,
+                        timeout=timeout,
+                        retries=0,
+                    )
+                else:
+                    from pymodbus import FramerType
+                    from pymodbus.client import ModbusSerialClient
 
-                client = ModbusSerialClient(
-                    ports[line],
-                    framer=FramerType.RTU,
-                    baudrate=int(hardware.sensor_baud),
-                    timeout=timeout,
-                    retries=0,
+                    client = ModbusSerialClient(
+                        ports[line],
+                        framer=FramerType.RTU,
+                        baudrate=int(hardware.sensor_baud),
+                        timeout=timeout,
+                        retries=0,
+                    )
+                line_sensors = [
+                    ModbusTensionSensor(
+                        client,
+                        RegisterMap(**{**_fields(register_map), "unit_id": h.sensor_unit}),
+                        name=name,
+                        timeout=timeout,
+                    )
+                    for name, h in on_line.items()
+                ]
+                poller = SensorPoller(
+                    line_sensors,
+                    max_age=options["sensor_age_margin"] * line_budget.max_age,
+                    period=line_budget.sensors * line_budget.transaction_time,
                 )
-            line_sensors = [
-                ModbusTensionSensor(
-                    client,
-                    RegisterMap(**{**_fields(register_map), "unit_id": h.sensor_unit}),
-                    name=name,
-                    timeout=timeout,
-                )
-                for name, h in on_line.items()
-            ]
-            poller = SensorPoller(
-                line_sensors,
-                max_age=options["sensor_age_margin"] * line_budget.max_age,
-                period=line_budget.sensors * line_budget.transaction_time,
-            )
-            pollers.append(poller)
-            for polled in poller.sensors:
-                sensors[polled.name] = polled
+                pollers.append(poller)
+                for polled in poller.sensors:
+                    sensors[polled.name] = polled
     except BaseException:
         for poller in pollers:
             poller.close()
@@ -631,6 +703,7 @@ def _build(cls: type[Rig], robot: CableRobot, hardware: HardwareSpec, **options:
         plants=plants,
         servers=servers,
         buses=buses,
+        host=sensor_host,
     )
 
 

@@ -331,7 +331,11 @@ class Twin:
         """
         noise = _value("sensor_noise") if sensor_noise is None else float(sensor_noise)
         rig = TwinRig.from_spec(
-            self.robot, rate_hz=rate_hz, sensor_noise=noise, sensor_timeout=SENSOR_TIMEOUT
+            self.robot,
+            rate_hz=rate_hz,
+            sensor_noise=noise,
+            sensor_timeout=SENSOR_TIMEOUT,
+            sensor_process=False,  # lockstep: the samples age in simulated time (tick)
         )
         if not isinstance(rig, TwinRig):  # from_spec builds cls
             rig.close()

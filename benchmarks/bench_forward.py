@@ -213,7 +213,8 @@ def bench_fk_vs_id(quick: bool, notes: list[str]) -> list[Row]:
     with the motion's inertial wrench, batched, warm-started along the
     trajectory (and cold). The baseline of the ratio is what the issue
     names: catenary inverse dynamics of the same poses in the same run
-    (target FK <= 3x ID per pose). Accuracy: the largest pose error.
+    (target FK <= 3x ID per pose). Accuracy: the largest position and
+    angle errors against the circle's poses; also the mean iterations.
     """
     from cablekit.kinematics import forward_kinematics
 
@@ -244,19 +245,24 @@ def bench_fk_vs_id(quick: bool, notes: list[str]) -> list[Row]:
 
             out = fk()
             t_fk = median_time(fk, repeat=repeat) / n
-            err = float(np.abs(out.q - q).max())
+            err_p, err_a = errors(out.q, q)
             ok = bool(out.converged.all()) and t_fk <= 3.0 * t_id
+            start = "warm start along the circle" if warm else "cold"
             rows.append(
                 Row(
-                    f"  FK {model}, {'warm start along the circle' if warm else 'cold'}",
+                    f"  FK {model}, {start}, {out.iterations.mean():.2f} it/pose",
                     f"{t_fk * 1e6:.1f} us/pose",
-                    err_p=f"{err:.1e}",
+                    err_p=f"{err_p:.1e}",
+                    err_a=f"{err_a:.1e}",
                     target="<= 3x ID" if warm else "report",
                     ratio=f"{t_fk / t_id:.1f}",
                     ok=ok if warm else None,
                 )
             )
-    notes.append("FK ratio = FK per pose / catenary inverse dynamics per pose (same run)")
+    notes.append(
+        "FK ratio = FK per pose / catenary inverse dynamics per pose (same run); "
+        "it/pose = Newton (straight: Levenberg-Marquardt) iterations per pose"
+    )
     return rows
 
 

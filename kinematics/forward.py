@@ -90,6 +90,9 @@ JUMP_FACTOR = 20.0
 #: from its own start; the samples between start from the interpolation of
 #: those solutions.
 WARM_STRIDE = 16
+#: Solved samples whose Lagrange interpolation (in the sample index) starts a
+#: sample between them: the error of the start falls as the stride to this power.
+WARM_NODES = 6
 
 
 class ForwardResult(NamedTuple):
@@ -175,16 +178,18 @@ def forward_kinematics(
             one row (the best attempt, not converged) if none was found.
         warm_start: Along a trajectory (``n > 1``), continue the branch:
             samples 0, s, 2s, ... and the last (s = :data:`WARM_STRIDE`) are
-            solved from their own starts, every other sample from the
-            interpolation of the two solutions around it (pose, and a
-            catenary's chord tensions; its own start where those two are not
-            one converged branch or that start fails); then, in order,
-            a sample k that did not converge, or whose attachment points moved
-            by more than ``JUMP_FACTOR`` times the largest change of its
-            lengths from sample k - 1's (it found another equilibrium), is
-            solved again from sample k - 1's solution. So a sample's answer
-            depends on the other samples only through these starts;
-            with ``warm_start=False`` it depends on that sample alone.
+            solved from their own starts, together; every other sample,
+            together, from the Lagrange interpolation in the sample index of
+            the :data:`WARM_NODES` solutions around it (fewer where those are
+            not one converged branch: 4, then the 2 on either side; pose, and a
+            catenary's chord tensions; its own start where even those two are
+            not, or where that start fails); then, in order, a sample k that
+            did not converge, or whose attachment points moved by more than
+            ``JUMP_FACTOR`` times the largest change of its lengths from sample
+            k - 1's (it found another equilibrium), is solved again from sample
+            k - 1's solution. So a sample's answer depends on the other samples
+            only through these starts (every answer is an equilibrium to
+            ``tol``); with ``warm_start=False`` it depends on that sample alone.
         tol: Relative tolerance of the residual [-].
         max_iterations: Newton / Levenberg-Marquardt iterations per sample.
         seed: Seed of the multi-start's random starts.
@@ -218,11 +223,13 @@ def forward_kinematics(
             L0, ok, why, starts[0], w_ext, n_starts, seed, tol, max_iterations
         )
     if warm_start and n > 2:
-        out, params = problem.warm_solve(L0, ok, why, starts, w_ext, tol, max_iterations)
+        out, branch = problem.warm_solve(L0, ok, why, starts, w_ext, tol, max_iterations)
     else:
-        out, params = problem.solve(L0, ok, why, starts, w_ext, tol, max_iterations)
+        out, branch = problem.solve(
+            L0, ok, why, starts, w_ext, tol, max_iterations, points=warm_start and n > 1
+        )
     if warm_start and n > 1:
-        out = problem.retry_from_previous(out, params, L0, ok, w_ext, tol, max_iterations)
+        out = problem.retry_from_previous(out, branch, L0, ok, w_ext, tol, max_iterations)
     return out
 
 
@@ -361,12 +368,22 @@ class _Problem:
 
     def gravity(self, qs: FloatArray, origin: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Weight wrench ``(n, 6)`` about the origin and its twist derivative ``(n, 6, 6)``."""
+        return self.weight_at(self.com_arm(qs))
+
+    def com_arm(self, qs: FloatArray, lever: FloatArray | None = None) -> FloatArray:
+        """The COM from the platform origin ``(n, 3)`` [m] at ``qs``.
+
+        From the attachments' lever arms ``lever`` ``(n, m, 3)`` where given
+        and the COM is a combination of them, else by forward kinematics.
+        """
+        if lever is not None and self.com_weights is not None:  # R c = sum_i c_i R offset_i
+            return np.asarray(np.einsum("m,nmk->nk", self.com_weights, lever))
         model, data, joint = self.robot.model, self.robot.data, self.joint
-        lever = np.empty((len(qs), 3))
+        arm = np.empty((len(qs), 3))
         for k, q in enumerate(qs):
             pin.forwardKinematics(model, data, q)
-            lever[k] = data.oMi[joint].rotation @ self.com_local
-        return self.weight_at(lever)
+            arm[k] = data.oMi[joint].rotation @ self.com_local
+        return arm
 
     def weight_at(self, arm: FloatArray) -> tuple[FloatArray, FloatArray]:
         """The weight's wrench ``(n, 6)`` with the COM at ``arm`` ``(n, 3)`` [m] from the origin.
@@ -465,20 +482,31 @@ class _Problem:
         tol: float,
         max_iterations: int,
         p0: FloatArray | None = None,
-    ) -> tuple[ForwardResult, FloatArray]:
-        """Every usable sample from its own start ``qs``; also the chord tensions.
+        *,
+        points: bool = True,
+    ) -> tuple[ForwardResult, _Branch]:
+        """Every usable sample from its own start ``qs``; also the chord tensions and points.
 
         ``p0``: the catenaries' chord tensions to start from (default: the
         straight statics at ``qs``). The chord tensions ``(n, m)`` [N]
-        returned are NaN for the other models.
+        returned are NaN for the other models; ``points=False`` skips the
+        attachment points of the other models (NaN).
         """
         task = _Task(L0, ok, w_ext, dict(why), tol, max_iterations)
         if self.chord:
             return self._chord(task, qs, p0)
-        none = np.full(L0.shape, np.nan)
-        if self.model is None:
-            return self._straight(task, qs), none
-        return self._held(task, qs), none
+        out = self._straight(task, qs) if self.model is None else self._held(task, qs)
+        return out, self.branch(out.q, points)
+
+    def branch(self, qs: FloatArray, points: bool = True) -> _Branch:
+        """No chord tensions, and the attachment points at ``qs`` (NaN without ``points``)."""
+        n, m = len(qs), self.robot.num_cables
+        attach = (
+            self.robot.platform_geometry(qs, jacobian=False).attach
+            if points
+            else np.full((n, m, 3), np.nan)
+        )
+        return _Branch(np.full((n, m), np.nan), attach)
 
     def _straight(self, task: _Task, qs: FloatArray) -> ForwardResult:
         L0, ok, w_ext, reasons, tol, max_iterations = task
@@ -764,15 +792,11 @@ class _Problem:
 
     def weight_wrench(self, lever: FloatArray, qs: FloatArray) -> tuple[FloatArray, FloatArray]:
         """:meth:`gravity` from the attachments' lever arms (the COM a combination of them)."""
-        if self.com_weights is None:
-            geo = self.robot.platform_geometry(qs, jacobian=False)
-            return self.gravity(qs, geo.origin)
-        # R c = sum_i c_i R offset_i
-        return self.weight_at(np.einsum("m,nmk->nk", self.com_weights, lever))
+        return self.weight_at(self.com_arm(qs, lever))
 
     def _chord(
         self, task: _Task, qs: FloatArray, p0: FloatArray | None = None
-    ) -> tuple[ForwardResult, FloatArray]:
+    ) -> tuple[ForwardResult, _Branch]:
         """Damped Newton on the pose and the chord tensions of catenaries together.
 
         Unknowns: the pose (a twist step, as in :meth:`_held`) and each
@@ -788,8 +812,8 @@ class _Problem:
         ``p0`` (default, and for rows that are not all finite and > 0:
         :meth:`chord_start`).
 
-        Returns the result and the chord tensions ``(n, m)`` [N] (NaN where
-        not converged).
+        Returns the result, the chord tensions ``(n, m)`` [N] (NaN where
+        not converged) and the attachment points at the last iterates.
         """
         L0, ok, w_ext = task.L0, task.ok, task.w_ext
         robot = self.robot
@@ -803,9 +827,12 @@ class _Problem:
             if cold.any():
                 pk[cold] = self.chord_start(q[idx[cold]], w_ext[idx[cold]])
             p[idx] = pk
-        ev = _Chord.empty(n, m, nv)
-        if idx.size:
-            ev.put(idx, self.chord_evaluate(q[idx], p[idx], L0[idx], w_ext[idx]))
+        if idx.size == n:
+            ev = self.chord_evaluate(q, p, L0, w_ext)
+        else:
+            ev = _Chord.empty(n, m, nv)
+            if idx.size:
+                ev.put(idx, self.chord_evaluate(q[idx], p[idx], L0[idx], w_ext[idx]))
 
         def system(idx: NDArray[np.int_]) -> tuple[FloatArray, FloatArray]:
             # the twist of the reduced system: dp holds the lengths, gap + C twist + D dp = 0
@@ -830,10 +857,9 @@ class _Problem:
                     p_t = np.where(y_t > 0, 1.0 / np.sqrt(y_t), np.nan)
                 q_t = self.integrate(q[sub], alpha[:, None] * dq[rows])
                 tr = self.chord_evaluate(q_t, p_t, L0[sub], w_ext[sub])
-                merit = _norm(np.concatenate([tr.Rw, weight[rows] * tr.gap], axis=1))
-                return _Trial((q_t, p_t), tr, merit)
+                return _Trial((q_t, p_t), tr, np.hypot(_norm(tr.Rw), _norm(weight[rows] * tr.gap)))
 
-            return _Line(_norm(np.concatenate([Rw, weight * gap], axis=1)), trial)
+            return _Line(np.hypot(_norm(Rw), _norm(weight * gap)), trial)
 
         iterations, converged = _damped_newton(
             ev,
@@ -848,7 +874,7 @@ class _Problem:
         nan = ~converged
         return (
             self.held_result(ev, K, q, task, converged, iterations),
-            np.where(nan[:, None], np.nan, p),
+            _Branch(np.where(nan[:, None], np.nan, p), ev.attach),
         )
 
     def held_result(
@@ -921,58 +947,56 @@ class _Problem:
         with np.errstate(all="ignore"):
             prof, der, valid = catenary_from_chord_tension(span, rise, model.unit_weight,
                                                            model.ea, p)  # fmt: skip
-            chord = _norm(d)
-            u = d / chord[..., None]
-            k = p / chord
-            D = der.unstretched[..., 0]
-            force = np.empty((n, m, 3))
-            force[..., :2] = k[..., None] * d[..., :2]
-            force[..., 2] = prof.v_attach
-            fp = u.copy()  # dF/dp
-            fp[..., 2] = der.v_attach[..., 0]
-            g = e * der.v_attach[..., 1, None]
-            g[..., 2] = der.v_attach[..., 2]
-            a = -(e * der.unstretched[..., 1, None])
-            a[..., 2] = -der.unstretched[..., 2]
-            ubar = u.copy()
-            ubar[..., 2] = 0.0
-
+            # per-cable components (n, m), cable axis last: numpy's fast path
+            dx, dy, dz = d[..., 0], d[..., 1], d[..., 2]
             lx, ly, lz = lever[..., 0], lever[..., 1], lever[..., 2]
-
-            def wrench(x: FloatArray, out: FloatArray) -> FloatArray:
-                """Q x = (x, lever x x) into ``out`` (n, m, 6)."""
-                x0, x1, x2 = x[..., 0], x[..., 1], x[..., 2]
-                out[..., 0], out[..., 1], out[..., 2] = x0, x1, x2
-                out[..., 3] = ly * x2 - lz * x1
-                out[..., 4] = lz * x0 - lx * x2
-                out[..., 5] = lx * x1 - ly * x0
-                return out
-
-            # S = sum over cables and pieces r of left_r right_r^T
-            left = np.zeros((n, m, 5, 6))
-            right = np.zeros((n, m, 5, 6))
-            qx, qy = right[:, :, 0], right[:, :, 1]  # Q e_x, Q e_y
-            qx[..., 0], qx[..., 4], qx[..., 5] = 1.0, lz, -ly
-            qy[..., 1], qy[..., 3], qy[..., 5] = 1.0, -lz, lx
-            left[:, :, 0] = -k[..., None] * qx
-            left[:, :, 1] = -k[..., None] * qy
-            wrench(u, right[:, :, 2])
-            wrench(ubar, left[:, :, 2])
-            left[:, :, 2] *= k[..., None]
-            qz = left[:, :, 3]  # -Q e_z
-            qz[..., 2], qz[..., 3], qz[..., 4] = -1.0, -ly, lx
-            wrench(g, right[:, :, 3])
-            C = wrench(a, right[:, :, 4])  # (n, m, 6): d U / d twist
-            Bm = wrench(fp, np.empty((n, m, 6)))  # (n, m, 6): d wrench / d p
-            left[:, :, 4] = -Bm / D[..., None]
-            S = left.reshape(n, 5 * m, 6).transpose(0, 2, 1) @ right.reshape(n, 5 * m, 6)
-            turn = np.einsum("nmi,nmj->nij", lever, force)
+            ex, ey = e[..., 0], e[..., 1]
+            chord = np.sqrt(dx * dx + dy * dy + dz * dz)
+            u_all = d.transpose(0, 2, 1) / chord[:, None]  # (n, 3, m)
+            u = (u_all[:, 0], u_all[:, 1], u_all[:, 2])
+            e_xy = e[..., :2].transpose(0, 2, 1)  # (n, 2, m)
+            k = p / chord
+            D, U_l, U_h = (der.unstretched[..., j] for j in range(3))
+            V_p, V_l, V_h = (der.v_attach[..., j] for j in range(3))
+            force = np.stack([k * dx, k * dy, prof.v_attach], axis=2)  # (n, m, 3) F on B
+            fp = (u[0], u[1], V_p)  # dF/dp
+            a = (-ex * U_l, -ey * U_l, -U_h)  # dU/dB
+            # the held stiffness per cable in B: M = dF/dB - dF/dp a^T / (dU/dp), row r
+            # column j; S = sum_i Q_i M_i Q_i^T with Q = [I; [lever]x] is one
+            # (6, 3m) @ (3m, 6) product of QM (column blocks j of m cables) and Q
+            cf = -1.0 / D
+            A = np.stack(a, axis=1)  # (n, 3, m): a_j
+            QM = np.empty((n, 6, 3, m))
+            QM[:, 0] = (cf * u[0])[:, None] * A + (k * u[0])[:, None] * u_all
+            QM[:, 1] = (cf * u[1])[:, None] * A + (k * u[1])[:, None] * u_all
+            QM[:, 0, 0] -= k
+            QM[:, 1, 1] -= k
+            QM[:, 2] = (cf * V_p)[:, None] * A
+            QM[:, 2, :2] -= e_xy * V_l[:, None]
+            QM[:, 2, 2] -= V_h
+            QM[:, 3] = ly[:, None] * QM[:, 2] - lz[:, None] * QM[:, 1]
+            QM[:, 4] = lz[:, None] * QM[:, 0] - lx[:, None] * QM[:, 2]
+            QM[:, 5] = lx[:, None] * QM[:, 1] - ly[:, None] * QM[:, 0]
+            Q = np.zeros((n, 6, 3, m))
+            Q[:, 0, 0] = Q[:, 1, 1] = Q[:, 2, 2] = 1.0
+            Q[:, 4, 0], Q[:, 5, 0] = lz, -ly
+            Q[:, 3, 1], Q[:, 5, 1] = -lz, lx
+            Q[:, 3, 2], Q[:, 4, 2] = ly, -lx
+            S = QM.reshape(n, 6, 3 * m) @ Q.reshape(n, 6, 3 * m).transpose(0, 2, 1)
+            # the lever turning, of the cable forces and of the weight f at the COM
+            # (arm c): [F]x [lever]x = lever F^T - (F . lever) I in the moment rows
+            f, arm = self.weight, self.com_arm(qs, lever)
+            turn = lever.transpose(0, 2, 1) @ force + arm[:, :, None] * f
             S[:, 3:, 3:] += turn - np.trace(turn, axis1=1, axis2=2)[:, None, None] * np.eye(3)
-            wg, dg = self.weight_wrench(lever, qs)
-            S += dg
-            Rw = wrench(force, np.empty((n, m, 6))).sum(axis=1) + w_ext + wg
+            Rw = np.empty((n, 6))  # F + f and lever x F + arm x f, from turn
+            Rw[:, :3] = np.einsum("nmk->nk", force) + f
+            Rw[:, 3] = turn[:, 1, 2] - turn[:, 2, 1]
+            Rw[:, 4] = turn[:, 2, 0] - turn[:, 0, 2]
+            Rw[:, 5] = turn[:, 0, 1] - turn[:, 1, 0]
+            Rw += w_ext
+            Bt = _wrenches(fp, lx, ly, lz)  # (n, 6, m): d wrench / d p
+            C = _wrenches(a, lx, ly, lz).transpose(0, 2, 1)  # (n, m, 6): d U / d twist
             gap = prof.unstretched - L0
-            Bt = Bm.transpose(0, 2, 1)
             jt = J.transpose(0, 2, 1)
             correction = np.einsum("nkm,nm->nk", Bt, gap / D)  # the wrench that holds the lengths
             scale = _norm(self.weight) + _norm(w_ext) + np.abs(prof.tension_attach).sum(axis=1)
@@ -992,7 +1016,7 @@ class _Problem:
             gap=gap,
             S=S,
             B=Bt,
-            C=np.array(C),
+            C=C,
             D=D,
             J=J,
             valid=np.asarray(ok),
@@ -1002,6 +1026,7 @@ class _Problem:
             lengths=prof.length,
             chords=chord,
             state_valid=np.asarray(valid),
+            attach=geo.attach,
         )
 
     def geometry(self, qs: FloatArray) -> tuple[PlatformGeometry, BoolArray]:
@@ -1054,88 +1079,118 @@ class _Problem:
         w_ext: FloatArray,
         tol: float,
         max_iterations: int,
-    ) -> tuple[ForwardResult, FloatArray]:
+    ) -> tuple[ForwardResult, _Branch]:
         """A trajectory: every :data:`WARM_STRIDE`-th sample first, the others between them.
 
-        Samples 0, s, 2s, ... and the last are solved from their own starts.
-        Every other sample k starts from the linear interpolation (the pose,
-        and a catenary's chord tensions) of the solutions of the two solved
-        samples k0 < k < k1 around it when both converged on one branch
-        (their attachment points differ by at most ``JUMP_FACTOR`` times the
-        largest change of the lengths between them plus ``DISTINCT_TOL``
-        times the robot's size); otherwise, or when that start does not
-        converge, from its own start.
+        Samples 0, s, 2s, ... and the last are solved from their own starts,
+        together; then every other sample, together, from the interpolation
+        of those solutions (:meth:`between`), and a sample whose interpolated
+        start does not converge again from its own start.
         """
         n = len(L0)
         coarse = np.unique(np.r_[np.arange(0, n, WARM_STRIDE), n - 1])
         fine = np.setdiff1d(np.arange(n), coarse)
 
-        def run(rows: NDArray[np.int_], qs: FloatArray, p0: FloatArray | None = None) -> Any:
+        def run(
+            rows: NDArray[np.int_], qs: FloatArray, p0: FloatArray | None = None
+        ) -> tuple[ForwardResult, _Branch]:
             sub = {j: why[int(k)] for j, k in enumerate(rows) if int(k) in why}
             return self.solve(L0[rows], ok[rows], sub, qs, w_ext[rows], tol, max_iterations, p0)
 
-        out_c, p_c = run(coarse, starts[coarse])
-        parts, params = [(coarse, out_c)], [p_c]
-        if fine.size:
-            right = np.searchsorted(coarse, fine)
-            i0, i1 = right - 1, right
-            k0, k1 = coarse[i0], coarse[i1]
-            points = self.robot.platform_geometry(out_c.q, jacobian=False).attach
-            moved = np.abs(points[i1] - points[i0]).max(axis=(1, 2))
-            room = JUMP_FACTOR * np.abs(L0[k1] - L0[k0]).max(axis=1) + DISTINCT_TOL * self.size
-            usable = out_c.converged[i0] & out_c.converged[i1] & (moved <= room)
-            f = ((fine - k0) / (k1 - k0))[:, None]
-            qs = starts[fine].copy()
-            p0 = np.full((fine.size, L0.shape[1]), np.nan)
-            if usable.any():
-                qs[usable] = self.interpolate(out_c.q[i0[usable]], out_c.q[i1[usable]], f[usable])
-                p0[usable] = ((1.0 - f) * p_c[i0] + f * p_c[i1])[usable]
-            out_f, p_f = run(fine, qs, p0)
-            again = np.flatnonzero(usable & ok[fine] & ~out_f.converged)
-            parts.append((fine, out_f))
-            params.append(p_f)
-            if again.size:
-                rows = fine[again]
-                out_a, p_a = run(rows, starts[rows])
-                parts.append((rows, out_a))
-                params.append(p_a)
-        # later parts replace earlier ones where they converged (or came first)
-        result = parts[0][1]
-        index = np.array(parts[0][0])
-        p_all = params[0]
-        for (rows, part), p_part in zip(parts[1:], params[1:]):
-            where = {int(k): j for j, k in enumerate(index)}
-            new = [j for j, k in enumerate(rows) if int(k) not in where]
-            replace = [
-                (where[int(k)], j)
-                for j, k in enumerate(rows)
-                if int(k) in where and part.converged[j]
-            ]
-            if replace:
-                dst, src = (np.array(x) for x in zip(*replace))
-                result = _assign(result, dst, part, src)
-                p_all[dst] = p_part[src]
-            if new:
-                sel = np.array(new)
-                result = _concat(result, _take(part, sel))
-                index = np.r_[index, rows[sel]]
-                p_all = np.concatenate([p_all, p_part[sel]])
-        order = np.argsort(index)
-        return _take(result, order), p_all[order]
+        out_c, branch_c = run(coarse, starts[coarse])
+        if not fine.size:
+            return out_c, branch_c
+        qs, p0, usable = self.between(coarse, fine, out_c, branch_c, L0, starts[fine])
+        out_f, branch_f = run(fine, qs, p0)
+        order = np.argsort(np.r_[coarse, fine])
+        out = _take(_concat(out_c, out_f), order)
+        branch = _Branch(*(np.concatenate([c, f])[order] for c, f in zip(branch_c, branch_f)))
+        again = fine[usable & ok[fine] & ~out_f.converged]
+        if again.size:
+            out_a, branch_a = run(again, starts[again])
+            won = np.flatnonzero(out_a.converged)
+            out = _assign(out, again[won], out_a, won)
+            branch.put(again[won], branch_a, won)
+        return out, branch
 
-    def interpolate(self, qa: FloatArray, qb: FloatArray, f: FloatArray) -> FloatArray:
-        """Configurations a fraction ``f`` ``(n, 1)`` of the way from ``qa`` to ``qb``."""
-        if self.vector_space:
-            return np.asarray(qa + f * (qb - qa))
-        model = self.robot.model
-        return np.array(
-            [pin.interpolate(model, a, b, float(t)) for a, b, t in zip(qa, qb, f[:, 0])]
+    def between(
+        self,
+        coarse: NDArray[np.int_],
+        fine: NDArray[np.int_],
+        out_c: ForwardResult,
+        branch_c: _Branch,
+        L0: FloatArray,
+        own: FloatArray,
+    ) -> tuple[FloatArray, FloatArray, BoolArray]:
+        """Starts of the samples ``fine`` from the solutions ``out_c`` of the samples ``coarse``.
+
+        Two solved samples next to one another in ``coarse`` are on one branch
+        when both converged and their attachment points differ by at most
+        ``JUMP_FACTOR`` times the largest change of the lengths between them
+        plus ``DISTINCT_TOL`` times the robot's size. A sample k starts from
+        the Lagrange interpolation, in the sample index, of the
+        :data:`WARM_NODES` solved samples around it (as many on either side;
+        at the ends of the trajectory the nearest ones) when every two
+        neighbours among them are on one branch; else of the 4, else of the 2
+        around it; else from ``own`` (its own start). Interpolated: the pose
+        (on the configuration space) and a catenary's chord tensions [N].
+
+        Returns the starts ``(len(fine), nq)``, the chord tensions (NaN: a
+        catenary's first-order start) and which samples start from others.
+        """
+        nc = len(coarse)
+        points = branch_c.attach
+        moved = np.abs(points[1:] - points[:-1]).max(axis=(1, 2))
+        room = (
+            JUMP_FACTOR * np.abs(L0[coarse[1:]] - L0[coarse[:-1]]).max(axis=1)
+            + DISTINCT_TOL * self.size
         )
+        # breaks[j]: pairs off one branch among the first j pairs of coarse samples
+        on_branch = out_c.converged[1:] & out_c.converged[:-1] & (moved <= room)
+        breaks = np.r_[0, np.cumsum(~on_branch)]
+        i0 = np.searchsorted(coarse, fine) - 1  # coarse[i0] < fine < coarse[i0 + 1]
+        qs = own.copy()
+        p0 = np.full((fine.size, L0.shape[1]), np.nan)
+        todo = np.ones(fine.size, dtype=bool)
+        for count in (WARM_NODES, 4, 2):
+            if count > nc or not todo.any():
+                continue
+            j0 = np.clip(i0 - (count // 2 - 1), 0, nc - count)  # the first node
+            rows = np.flatnonzero(todo & (breaks[j0 + count - 1] == breaks[j0]))
+            nodes = j0[rows, None] + np.arange(count)  # (k, count) into coarse
+            t = coarse[nodes].astype(float)
+            x = fine[rows].astype(float)
+            w = np.ones(nodes.shape)
+            for a in range(count):
+                for b in range(count):
+                    if a != b:
+                        w[:, a] *= (x - t[:, b]) / (t[:, a] - t[:, b])
+            qs[rows] = self.combine(out_c.q[nodes], w)
+            p0[rows] = np.einsum("kj,kjm->km", w, branch_c.params[nodes])
+            todo[rows] = False
+        return qs, p0, ~todo
+
+    def combine(self, qs: FloatArray, w: FloatArray) -> FloatArray:
+        """Affine combinations ``sum_j w_j q_j`` ``(n, nq)`` of configurations ``(n, k, nq)``.
+
+        ``w`` ``(n, k)`` sums to 1 per row; off a vector space, the
+        combination of the tangent vectors from the first configuration.
+        """
+        if self.vector_space:
+            return np.asarray(np.einsum("nj,njk->nk", w, qs))
+        model = self.robot.model
+        out = np.empty((len(qs), model.nq))
+        for r, (row, wr) in enumerate(zip(qs, w)):
+            dq = np.zeros(model.nv)
+            for c, qk in zip(wr[1:], row[1:]):
+                dq += c * pin.difference(model, row[0], qk)
+            out[r] = pin.integrate(model, row[0], dq)
+        return out
 
     def retry_from_previous(
         self,
         out: ForwardResult,
-        params: FloatArray,
+        branch: _Branch,
         L0: FloatArray,
         ok: BoolArray,
         w_ext: FloatArray,
@@ -1149,17 +1204,23 @@ class _Problem:
         attachment points is further from sample k - 1's than
         ``JUMP_FACTOR * max |L0_k - L0_(k-1)| + DISTINCT_TOL * size`` (it
         found another equilibrium). The new solution replaces the old one if
-        it converged. Catenaries start from sample k - 1's chord tensions
-        ``params`` too.
+        it converged. Catenaries start from sample k - 1's chord tensions too.
         """
+        points, conv = branch.attach, out.converged
+        n = len(L0)
+        # the samples to look at (vectorised), then in order, each replacement
+        # making its successor one to look at again
+        moved = np.abs(points[1:] - points[:-1]).max(axis=(1, 2))
+        room = JUMP_FACTOR * np.abs(L0[1:] - L0[:-1]).max(axis=1) + DISTINCT_TOL * self.size
+        todo = set((np.flatnonzero(ok[1:] & conv[:-1] & (~conv[1:] | (moved > room))) + 1).tolist())
+        if not todo:
+            return out
         fields: dict[str, Any] = {
             f: (list(x) if f == "reason" else np.array(x))
             for f, x in zip(ForwardResult._fields, list[Any](out))
             if f != "model"
         }
-        points = self.robot.platform_geometry(fields["q"], jacobian=False).attach
-        conv = fields["converged"]
-        n = len(L0)
+        params, points, conv = branch.params.copy(), points.copy(), fields["converged"]
 
         def candidate(k: int) -> bool:
             if not (ok[k] and conv[k - 1]):
@@ -1170,11 +1231,6 @@ class _Problem:
             room = JUMP_FACTOR * np.abs(L0[k] - L0[k - 1]).max() + DISTINCT_TOL * self.size
             return bool(moved > room)
 
-        # the samples to look at (vectorised), then in order, each replacement
-        # making its successor one to look at again
-        moved = np.abs(points[1:] - points[:-1]).max(axis=(1, 2))
-        room = JUMP_FACTOR * np.abs(L0[1:] - L0[:-1]).max(axis=1) + DISTINCT_TOL * self.size
-        todo = set((np.flatnonzero(ok[1:] & conv[:-1] & (~conv[1:] | (moved > room))) + 1).tolist())
         while todo:
             k = min(todo)
             todo.discard(k)
@@ -1182,17 +1238,17 @@ class _Problem:
                 continue
             row = slice(k, k + 1)
             start = fields["q"][k - 1 : k]
-            one, p = self.solve(
+            one, b = self.solve(
                 L0[row], ok[row], {}, start, w_ext[row], tol, max_iterations, params[k - 1 : k]
             )
             if self.model is not None and not self.chord and not one.converged[0]:
                 again = _Task(L0[row], ok[row], w_ext[row], {}, tol, max_iterations)
                 one = self._held(again, start, first_order=False)
+                b = self.branch(one.q)
             if one.converged[0]:
                 for f, v in fields.items():
                     v[k] = getattr(one, f)[0]
-                params[k] = p[0]
-                points[k] = self.robot.platform_geometry(one.q, jacobian=False).attach[0]
+                params[k], points[k] = b.params[0], b.attach[0]
                 if k + 1 < n:
                     todo.add(k + 1)
         return ForwardResult(model=out.model, **fields)
@@ -1214,7 +1270,7 @@ class _Problem:
         s = len(starts)
         L0s, oks, ws = np.repeat(L0, s, 0), np.repeat(ok, s, 0), np.repeat(w_ext, s, 0)
         why_s = {k: why[0] for k in range(s)} if 0 in why else {}
-        out, _ = self.solve(L0s, oks, why_s, starts, ws, tol, max_iterations)
+        out, _ = self.solve(L0s, oks, why_s, starts, ws, tol, max_iterations, points=False)
         if self.model is not None and not self.chord:
             # the random starts as given too, not only through their first-order start
             raw = self._held(
@@ -1266,6 +1322,17 @@ class _Problem:
         return np.array(out)
 
 
+class _Branch(NamedTuple):
+    """What a solve hands on along a trajectory, per sample: the next samples' starts."""
+
+    params: FloatArray  # (n, m) catenary chord tensions [N] (NaN: not converged, other models)
+    attach: FloatArray  # (n, m, 3) attachment points at the poses returned [m]
+
+    def put(self, idx: NDArray[np.int_], other: _Branch, rows: NDArray[np.int_]) -> None:
+        for mine, theirs in zip(self, other):
+            mine[idx] = theirs[rows]
+
+
 class _Task(NamedTuple):
     """The samples of one solve and its limits: what every solver of :class:`_Problem` takes."""
 
@@ -1294,6 +1361,7 @@ class _Chord(NamedTuple):
     lengths: FloatArray
     chords: FloatArray  # (n, m) [m]
     state_valid: BoolArray  # (n, m) the catenary is defined
+    attach: FloatArray  # (n, m, 3) attachment points [m]
 
     @classmethod
     def empty(cls, n: int, m: int, nv: int) -> _Chord:
@@ -1313,6 +1381,7 @@ class _Chord(NamedTuple):
             np.full((n, m), nan),
             np.full((n, m), nan),
             np.zeros((n, m), dtype=bool),
+            np.full((n, m, 3), nan),
         )
 
     def put(self, idx: NDArray[np.int_], other: _Chord) -> None:
@@ -1461,13 +1530,15 @@ def _damped_newton(
             acc = idx[pending[accept]]
             for x, x_t in zip(point, tr.point):
                 x[acc] = x_t[accept]
-            ev.put(acc, tr.evaluation.take(accept))
+            ev.put(acc, tr.evaluation if accept.all() else tr.evaluation.take(accept))
             pending = pending[~accept]
             if pending.size == 0:
                 break
             alpha[pending] *= 0.5
         iterations[idx] += 1
-        moved = np.setdiff1d(idx, idx[pending])
+        still = np.zeros(idx.size, dtype=bool)
+        still[pending] = True
+        moved = idx[~still]
         mu[moved] = np.where(mu[moved] > 1e-6, mu[moved] * 0.01, 0.0)
         stalled = idx[pending]
         if stalled.size:
@@ -1533,6 +1604,14 @@ def _concat(a: ForwardResult, b: ForwardResult) -> ForwardResult:
 
 def _norm(x: FloatArray) -> FloatArray:
     return np.asarray(np.sqrt(np.einsum("...k,...k->...", x, x)))
+
+
+def _wrenches(
+    x: tuple[FloatArray, FloatArray, FloatArray], lx: FloatArray, ly: FloatArray, lz: FloatArray
+) -> FloatArray:
+    """The wrenches ``(x, lever x x)`` ``(n, 6, m)`` of forces given by components ``(n, m)``."""
+    x0, x1, x2 = x
+    return np.stack([x0, x1, x2, ly * x2 - lz * x1, lz * x0 - lx * x2, lx * x1 - ly * x0], axis=1)
 
 
 def _solve(M: FloatArray, b: FloatArray) -> FloatArray:

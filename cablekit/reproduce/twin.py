@@ -382,9 +382,10 @@ def _static(out: Path, plots: bool, numbers: dict[str, Any]) -> list[str]:
         + ", ".join(f"{p:g} N: {kz:.0f} N/m" for p, kz in plan.candidates)
         + f" (k_z with rho = {plan.loop_gain:g}: more pretension compresses the straight arm and "
         f"lowers k_z), loop gain rho = {plan.loop_gain:g} (k_z grows with rho; 0.5 keeps a gain "
-        f"margin of 2); it raises the loaded cables' tension: peak "
-        f"{rec_n.true_tension[-1].max():.1f} N normal, {rec_s.true_tension[-1].max():.1f} N "
-        "stiffened",
+        f"margin of 2). The load takes the same tension either way (statics: peak "
+        f"{rec_n.true_tension[-1].max():.2f} N normal, {rec_s.true_tension[-1].max():.2f} N "
+        "stiffened); stiffening winds the loaded cables in as they stretch, so the arm gives "
+        "half as much",
     ]
 
 

@@ -544,7 +544,7 @@ def _summary_table(numbers: dict[str, Any]) -> list[list[str]]:
         ["dynamic error, normal [mm]", "13.75", f"{dy['normal']['final_error_m'] * 1e3:.3f}",
          "the seed's 'normal' includes an unknown compliant impedance and camera error"],
         ["dynamic error, stiffened [mm]", "1.96", f"{dy['stiffened']['final_error_m'] * 1e3:.3f}",
-         "same stiffening as the static test"],
+         "same stiffening; the seed raised tensions, here more pretension would lower k_z"],
     ]  # fmt: skip
 
 

@@ -170,24 +170,34 @@ def _robot(name: str) -> CableRobot:
 
 
 def compute_chunk(
-    robot_name: str, grid: Grid, start: int, stop: int, cable_model: str, condition: str
+    robot_name: str,
+    grid: Grid,
+    start: int,
+    stop: int,
+    cable_model: str,
+    condition: str,
+    clearance: float | None = None,
 ) -> tuple[int, np.ndarray, np.ndarray]:
     """One task: verdicts and margins of the grid's poses ``start:stop`` (BLAS on one thread).
+
+    With a ``clearance`` [m] a pose whose cables come closer than it, or pass
+    through the platform, is not feasible (:func:`cablekit.control.interference.interference`).
 
     Returns ``(start, feasible (k,), margin (k,) [N])``.
     """
     from threadpoolctl import threadpool_limits  # type: ignore[import-untyped]
 
     from cablekit.control import workspace
+    from cablekit.control.interference import interference
 
+    robot = _robot(robot_name)
+    poses = grid.poses(start, stop)
     with threadpool_limits(limits=1):
-        res = workspace.evaluate(
-            _robot(robot_name),
-            grid.poses(start, stop),
-            cable_model=cable_model,
-            condition=condition,
-        )
-    return start, res.feasible, res.margin
+        res = workspace.evaluate(robot, poses, cable_model=cable_model, condition=condition)
+        feasible = res.feasible
+        if clearance is not None:
+            feasible = feasible & interference(robot, poses, clearance).clear
+    return start, feasible, res.margin
 
 
 # -- the store ------------------------------------------------------------------------
@@ -218,8 +228,16 @@ def _estimate(grid: Grid, nq: int, chunk: int, workers: int, out: Path) -> dict[
     return {"disk": disk, "task_memory": task_memory, "client_memory": client_memory}
 
 
-def _spec(robot_name: str, grid: Grid, chunk: int, model: str, condition: str) -> dict[str, Any]:
-    return {
+def _spec(
+    robot_name: str,
+    grid: Grid,
+    chunk: int,
+    model: str,
+    condition: str,
+    clearance: float | None = None,
+) -> dict[str, Any]:
+    extra = {} if clearance is None else {"clearance": clearance}
+    return extra | {
         "robot": robot_name,
         "axes": [list(a) for a in grid.axes],
         "base": list(grid.base),
@@ -315,10 +333,12 @@ def run_workspace(
     scheduler: str | None = None,
     workers: int | None = None,
     on_chunk: Callable[[int], None] | None = None,
+    clearance: float | None = None,
 ) -> RunStats:
     """Compute the missing chunks of a grid into ``out/workspace.zarr`` (resumable).
 
-    ``on_chunk`` is called with each chunk's index once it is stored.
+    ``on_chunk`` is called with each chunk's index once it is stored; with a
+    ``clearance`` [m], cable interference makes a pose infeasible (:func:`compute_chunk`).
 
     Raises:
         CablekitError: A grid that does not fit on disk or in memory, a store
@@ -328,7 +348,7 @@ def run_workspace(
     n_workers = workers or os.cpu_count() or 1
     out.mkdir(parents=True, exist_ok=True)
     _estimate(grid, robot.nq, chunk, n_workers, out)
-    spec = _spec(robot_name, grid, chunk, cable_model, condition)
+    spec = _spec(robot_name, grid, chunk, cable_model, condition, clearance)
     group = _open_store(out / "workspace.zarr", spec, grid.size, robot.nq)
     total = math.ceil(grid.size / chunk)
     done = set(int(c) for c in group.attrs["done_chunks"])
@@ -340,7 +360,8 @@ def run_workspace(
         client = _client(scheduler, n_workers)
         try:
             for index, feasible, margin in _results(client, robot_name, grid, todo, chunk,
-                                                    cable_model, condition, n_workers):  # fmt: skip
+                                                    cable_model, condition, n_workers,
+                                                    clearance):  # fmt: skip
                 lo = index * chunk
                 hi = lo + len(margin)
                 group["poses"][lo:hi] = grid.poses(lo, hi)
@@ -373,6 +394,7 @@ def _results(
     cable_model: str,
     condition: str,
     workers: int,
+    clearance: float | None = None,
 ) -> Iterator[tuple[int, np.ndarray, np.ndarray]]:
     """Results of the chunks ``todo`` as they finish, at most 2 per worker in flight."""
     from distributed import as_completed
@@ -393,6 +415,7 @@ def _results(
                 (index + 1) * chunk,
                 cable_model,
                 condition,
+                clearance,
                 pure=False,
                 key=f"workspace-chunk-{index}-{time.time()}",
             )  # fmt: skip
@@ -612,6 +635,8 @@ def _run(args: argparse.Namespace) -> int:
         raise CablekitError(f"--chunk {args.chunk} is not valid; valid: >= 1 poses")
     if args.workers is not None and args.workers < 1:
         raise CablekitError(f"--workers {args.workers} is not valid; valid: >= 1")
+    if args.clearance is not None and not (math.isfinite(args.clearance) and args.clearance >= 0):
+        raise CablekitError(f"--clearance {args.clearance} is not valid; valid: >= 0 m")
     robot = _robot(args.robot)
     grid = plan_grid(robot, args.box, args.step, args.rpy)
     out = Path(args.out)
@@ -619,6 +644,7 @@ def _run(args: argparse.Namespace) -> int:
     stats = run_workspace(
         args.robot, grid, out, chunk=chunk, cable_model=args.cable_model,
         condition=args.condition, scheduler=args.scheduler, workers=args.workers,
+        clearance=args.clearance,
     )  # fmt: skip
     group = zarr.open_group(str(out / "workspace.zarr"), mode="r")
     summary = summarize(group, grid, args.step, stats)
@@ -673,6 +699,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument(
         "--condition", choices=("feasible", "closure"), default="feasible",
         help="wrench-feasible under gravity (default) or wrench closure",
+    )  # fmt: skip
+    parser.add_argument(
+        "--clearance", type=float, metavar="D",
+        help="also require every two cables D m apart and none through the platform "
+        "(straight chords; default: no interference check)",
     )  # fmt: skip
     parser.add_argument("--out", required=True, metavar="DIR", help="output folder")
     parser.add_argument(

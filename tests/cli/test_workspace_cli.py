@@ -61,6 +61,21 @@ def test_a_run_equals_the_serial_evaluation_whatever_the_chunk_size(tmp_path, ca
     assert "computed 7 of 7 chunks" in captured.out
 
 
+def test_clearance_adds_the_interference_check(tmp_path, capsys):
+    from cablekit.control.interference import interference
+
+    assert run_cli(tmp_path, "--chunk", "400", "--clearance", "0.3") == 0
+    got = store(tmp_path)
+    poses = np.asarray(got["poses"][:])
+    robot = cablekit.load_robot("cogiro8")
+    serial = workspace.evaluate(robot, poses)
+    clear = interference(robot, poses, 0.3).clear
+    np.testing.assert_array_equal(got["feasible"][:], serial.feasible & clear)
+    assert (serial.feasible & ~clear).any()  # the check changed some verdicts
+    assert got.attrs["spec"]["clearance"] == 0.3
+    assert run_cli(tmp_path / "bad", "--clearance", "-1") == 2
+
+
 def test_an_interrupted_run_resumes_with_only_the_missing_chunks(tmp_path, monkeypatch):
     robot = cablekit.load_robot("cogiro8")
     grid = ws_cmd.plan_grid(robot, [float(b) for b in BOX], float(STEP), None)

@@ -160,13 +160,19 @@ def cable_reference(
         stride: Samples between two balancing solves.
 
     Raises:
-        StiffnessError: Shapes that do not match, or a pose no tensions >= ``t_min`` balance.
+        StiffnessError: Shapes that do not match, times that are not uniform, or
+            a pose no tensions >= ``t_min`` balance.
     """
     times = np.asarray(t, dtype=float).reshape(-1)
     qs = np.atleast_2d(np.asarray(q, dtype=float))
     n, m = len(times), robot.num_cables
     if qs.shape != (n, robot.nq) or n == 0:
         raise StiffnessError(f"q must be ({n}, {robot.nq}) to match t, got {qs.shape}")
+    steps = np.diff(times)
+    if not np.isfinite(times).all() or (
+        n > 1 and (steps.min() <= 0 or np.ptp(steps) > 1e-9 * steps.mean())
+    ):
+        raise StiffnessError("t must be finite, increasing and uniform [s] (one sample period)")
     if tensions is None:
         picks = np.unique(np.r_[np.arange(0, n, max(1, int(stride))), n - 1])
         bal = balancing_tensions(robot, qs[picks], t_min=t_min)

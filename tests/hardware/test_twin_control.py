@@ -69,6 +69,10 @@ def test_reference_travel_realises_the_planned_tensions(arm8) -> None:  # type: 
     np.testing.assert_allclose(ref.speed[1:-1], fd, atol=1e-9)
     # bending up shortens the top cables: some travel in, some out
     assert ref.travel[-1].max() > 1e-4 and ref.travel[-1].min() < -1e-4
+    with pytest.raises(StiffnessError, match="uniform"):
+        t_bad = move.joints.t.copy()
+        t_bad[3] += 1e-3
+        cable_reference(arm8, t_bad, move.joints.p, q_home=q0, home_tensions=home)
 
 
 def test_stiffening_is_the_stiffness_model_with_k_over_one_minus_rho(arm8) -> None:  # type: ignore[no-untyped-def]

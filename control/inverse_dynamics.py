@@ -71,6 +71,8 @@ LINEAR_TOL = 1e-9
 BOUND_TOL = 1e-9
 #: Samples solved together; larger batches go in chunks of this size (memory).
 CHUNK = 4096
+#: Newton / sequential-QP iterations per sample unless told otherwise.
+MAX_ITERATIONS = 50
 #: Halvings of a sequential-QP step that raises the residual.
 MAX_HALVINGS = 8
 
@@ -147,9 +149,24 @@ class InverseDynamicsResult(NamedTuple):
 
 
 def _resolve_model(robot: CableRobot, name: str | CableModelKind | CableModel) -> CableModel:
-    key = getattr(name, "value", name)
-    cls = type(name) if isinstance(name, CableModel) else CABLE_MODELS.get(str(key))
-    if cls is not None and not cls.multi_span and not robot.single_span:
+    if isinstance(name, CableModel):
+        _check_spans(robot, type(name))
+        return name
+    key = name if type(name) is str else str(getattr(name, "value", name))
+    # built (and its spans checked) on first use, then kept with the robot
+    return robot.derived(("cable_model", key), lambda: _build_model(robot, key))
+
+
+def _build_model(robot: CableRobot, key: str) -> CableModel:
+    cls = CABLE_MODELS.get(key)
+    if cls is not None:
+        _check_spans(robot, cls)
+    return cable_model(key, robot.cables)
+
+
+def _check_spans(robot: CableRobot, cls: type[CableModel]) -> None:
+    """Raise for a model that needs single-span cables on a robot with routed ones."""
+    if not cls.multi_span and not robot.single_span:
         lengths = {c.name: len(c.route) for c in robot.cables if len(c.route) != 2}
         first = next(iter(lengths))
         raise ConfigurationError(
@@ -158,9 +175,6 @@ def _resolve_model(robot: CableRobot, name: str | CableModelKind | CableModel) -
             f"{lengths[first]} frames (valid models for routed cables: "
             f"{', '.join(sorted(k for k, c in CABLE_MODELS.items() if c.multi_span))})"
         )
-    if isinstance(name, CableModel):
-        return name
-    return robot.derived(("cable_model", str(key)), lambda: cable_model(str(key), robot.cables))
 
 
 def _check_inputs(
@@ -192,6 +206,40 @@ def _check_inputs(
             )
         out.append(arr)
     return qs, out[0], out[1]
+
+
+def _loop_vector(x: object, nv: int) -> FloatArray | None:
+    """``x`` as an ``(nv,)`` float array if it is one (or the number 0: at rest), else None."""
+    if type(x) is np.ndarray:
+        return x if x.shape == (nv,) and x.dtype == np.float64 else None
+    if type(x) in (int, float) and x == 0:
+        return np.full(nv, x, dtype=float)  # as _check_inputs expands it (-0.0 included)
+    return None
+
+
+def _loop_inputs(
+    robot: CableRobot, q: ArrayLike, v: ArrayLike, a: ArrayLike
+) -> tuple[FloatArray, FloatArray, FloatArray] | None:
+    """q, v, a of one pose as a control loop passes them (finite float arrays), else None.
+
+    q is only screened here (a float ``(nq,)`` array); ``platform_pose``
+    validates it. None sends the call to :func:`_check_inputs`, whose errors
+    are the ones raised.
+    """
+    if not (type(q) is np.ndarray and q.ndim == 1 and q.dtype == np.float64):
+        return None
+    nv = robot.nv
+    vel, acc = _loop_vector(v, nv), _loop_vector(a, nv)
+    if vel is None or acc is None or not math.isfinite(vel.dot(vel) + acc.dot(acc)):
+        return None  # (overflow to inf takes the thorough path too)
+    return q, vel, acc
+
+
+def _bounds(
+    robot: CableRobot, bounds: tuple[ArrayLike, ArrayLike] | None
+) -> tuple[FloatArray, FloatArray]:
+    """The tension bounds ``(m,)`` [N]: the spec's for None (no check needed), else validated."""
+    return robot.tension_bounds if bounds is None else validate.tension_bounds(robot, bounds)
 
 
 def _rnea(robot: CableRobot, qs: FloatArray, vs: FloatArray, acc: FloatArray) -> FloatArray:
@@ -228,7 +276,7 @@ def inverse_dynamics(
     *,
     start: InverseDynamicsResult | ArrayLike | None = None,
     tol: float = CATENARY_TOL,
-    max_iterations: int = 50,
+    max_iterations: int = MAX_ITERATIONS,
 ) -> InverseDynamicsResult:
     """Cable tensions that make the robot follow (q, v, a).
 
@@ -258,16 +306,31 @@ def inverse_dynamics(
         CableModelError: An unknown cable model name (lists the valid ones).
         TensionBoundsError: Bounds with t_min > t_max or NaN.
     """
-    tol = validate.tolerance("tol", tol)
-    max_iterations = validate.iterations("max_iterations", max_iterations, minimum=0)
+    # the defaults are valid: a control loop's call skips their checks
+    if tol is not CATENARY_TOL:
+        tol = validate.tolerance("tol", tol)
+    if max_iterations is not MAX_ITERATIONS:
+        max_iterations = validate.iterations("max_iterations", max_iterations, minimum=0)
     model = _resolve_model(robot, cable_model)
-    qs, vs, acc = _check_inputs(robot, q, v, a)
-    lo, hi = validate.tension_bounds(robot, tension_bounds)
-    n, m = len(qs), robot.num_cables
     previous = start if isinstance(start, InverseDynamicsResult) else None
-    one_pose = n == 1 and np.ndim(q) == 1 and robot.is_platform and m == robot.nv
-    if one_pose and (start is None or previous is not None):
-        one = _one_pose(robot, model, qs[0], vs[0], acc[0], lo, hi, previous, tol, max_iterations)
+    square = robot.is_platform and robot.num_cables == robot.nv
+    loop = square and (start is None or previous is not None)
+    lane = _loop_inputs(robot, q, v, a) if loop else None
+    if lane is not None:
+        # one pose as a control loop passes it: q is validated once, by the geometry
+        pose = robot.platform_pose(q)
+        lo, hi = _bounds(robot, tension_bounds)
+        one = _one_pose(robot, model, *lane, lo, hi, previous, tol, max_iterations, pose)
+        if one is not None:
+            return one
+    qs, vs, acc = _check_inputs(robot, q, v, a)
+    lo, hi = _bounds(robot, tension_bounds)
+    n, m = len(qs), robot.num_cables
+    if lane is None and loop and n == 1 and np.ndim(q) == 1:
+        pose = robot.platform_pose(qs[0])
+        one = _one_pose(
+            robot, model, qs[0], vs[0], acc[0], lo, hi, previous, tol, max_iterations, pose
+        )
         if one is not None:
             return one
     p_start = _start_parameters(start, n, m)
@@ -393,104 +456,141 @@ def _one_pose(
     start: InverseDynamicsResult | None,
     tol: float,
     max_iterations: int,
+    pose: tuple[FloatArray, FloatArray, FloatArray, FloatArray],
 ) -> InverseDynamicsResult | None:
     """One pose of a square platform robot on plain arrays, as a control loop calls it.
 
     The same mathematics as the batched path with a fraction of its overhead
-    (results agree to rounding, ~1e-13 relative). Returns None, handing the
-    pose to the batched path, whenever anything is out of the ordinary
-    (a bound violated, a singular pose, an invalid cable state, no
-    convergence), so that the reasons come from one place.
+    (results agree to rounding, ~1e-13 relative); ``pose`` is
+    ``robot.platform_pose(q)``. Returns None, handing the pose to the batched
+    path, whenever anything is out of the ordinary (a bound violated, a
+    singular pose, an invalid cable state, no convergence), so that the
+    reasons come from one place. The scalar checks run on Python floats and
+    the cable model is evaluated at fixed end points (``model.at``): for a
+    handful of cables numpy's per-call overhead is most of the cost.
     """
+    # a straight model whose forces are t u: the linear solve is the answer
+    straight = (
+        model if isinstance(model, Straight) and type(model).scaled is Straight.scaled else None
+    )
+    if straight is None and model.linear:
+        return None  # a linear model of its own: the batched path knows it
+    A, B, lever, jt = pose
     tau = pin.rnea(robot.model, robot.data, q, v, a)
-    A, B, lever, jt = robot.platform_pose(q)
     m = len(A)
-    skew = cross_matrices(lever)  # [lever_i]x
     d = A - B
     length = np.sqrt(np.einsum("mk,mk->m", d, d))
-    u = d / length[:, None]
-    Wc = np.empty((6, m))  # the wrench matrix
-    Wc[:3] = u.T
-    np.einsum("mij,mj->im", skew, u, out=Wc[3:])
-    Wg = jt @ Wc
-    t, info = _solve_small(Wg, tau)
-    if info:
-        return None
-    norm = math.sqrt(float(tau @ tau)) or 1.0
-    r = Wg @ t - tau
-    if not math.sqrt(float(r @ r)) <= LINEAR_TOL * norm:
-        return None
-    if isinstance(model, Straight) and type(model).scaled is Straight.scaled:
-        if not ((t >= lo).all() and (t <= hi).all()):
+    norm = math.sqrt(float(tau.dot(tau))) or 1.0
+    los, his = lo.tolist(), hi.tolist()
+    if straight is not None:
+        u = d / length[:, None]
+        skew = cross_matrices(lever)  # [lever_i]x
+        Wc = np.empty((6, m))  # the wrench matrix
+        Wc[:3] = u.T
+        np.einsum("mij,mj->im", skew, u, out=Wc[3:])
+        Wg = jt.dot(Wc)
+        t, info = _solve_small(Wg, tau)
+        if info:
             return None
-        force = t[:, None] * u
+        r = Wg.dot(t) - tau
+        err = math.sqrt(float(r.dot(r)))
+        if not err <= LINEAR_TOL * norm:
+            return None
+        if not all(low <= x <= high for x, low, high in zip(t.tolist(), los, his)):
+            return None
         horizontal = t * np.hypot(u[:, 0], u[:, 1])
         tension = anchor_tension = p = t_first = t
-        lengths, unstretched = length, model.unstretched(length, t)
+        lengths, unstretched = length, straight.unstretched(length, t)
         iterations = 0
-        wrench = Wc @ t
+        wrench = Wc.dot(t)
     else:
-        if model.linear:
-            return None
         # S6 maps the forces at the attachments, side by side (3 m,), to the
         # platform wrench [sum F_i; sum lever_i x F_i]; G to generalized forces
         S = np.empty((6, m, 3))
         S[:3] = _EYE
-        S[3:] = skew.transpose(1, 0, 2)
+        S[3:] = cross_matrices(lever).transpose(1, 0, 2)  # [lever_i]x per cable
         S6 = S.reshape(6, 3 * m)
-        G = jt @ S6
+        G = jt.dot(S6)
         G3 = G.reshape(-1, m, 3)
-        # the first-order sag solution: straight cables carrying half their weight
-        t_first, info = _solve_small(Wg, tau + G[:, 2::3] @ model.weight_share(A, B))
+        Wg = np.einsum("vmk,mk->vm", G3, d) / length  # straight cables: unit forces along d
+        t, info = _solve_small(Wg, tau)
         if info:
             return None
-        floor2 = 2.0 * model.minimum_parameter(A, B)
-        p = np.maximum(t_first, lo)
-        p = np.maximum(p, np.maximum(1.25 * floor2, 1e-3 * max(float(np.abs(p).max()), 1.0)))
+        r = Wg.dot(t) - tau
+        if not math.sqrt(float(r.dot(r))) <= LINEAR_TOL * norm:
+            return None
+        # the first-order sag solution: straight cables carrying half their weight
+        cables = model.at(A, B)  # the model's per-pose work, once
+        t_first, info = _solve_small(Wg, tau + G[:, 2::3] @ cables.weight_share())
+        if info:
+            return None
+        floors = [2.0 * f for f in cables.minimum_parameter().tolist()]  # slack below these
+        p = None
         if start is not None and start.parameters.shape == (1, m):
             # the previous solution shifted by the change of the first-order
             # tensions: what is left of the sag correction changes little
             guess = start.parameters[0] + (t_first - start.first_order_parameters[0])
-            if (guess > floor2).all():  # False for NaN
+            if all(x > f for x, f in zip(guess.tolist(), floors)):  # False for NaN
                 p = guess
-        cap = 1e4 * (norm + float(np.abs(t).max()))
+        if p is None:
+            floor2 = np.array(floors)
+            p = np.maximum(t_first, lo)
+            p = np.maximum(p, np.maximum(1.25 * floor2, 1e-3 * max(float(np.abs(p).max()), 1.0)))
+        cap = 1e4 * (norm + max(map(abs, t.tolist())))  # t is finite here
+        # Newton's error after a step of relative size s is ~ s^2: after a step
+        # with s^2 <= tol the iterate is expected to converge, and its
+        # derivatives are computed only if it does not (the last state needs
+        # none); after one miss the solve computes them every time
+        last, trust = False, True
         for iterations in range(max_iterations + 1):
-            state = model.state(A, B, p)
-            if not state.valid.all():
+            full = None if last else cables.state(p)
+            ends = cables.ends(p) if full is None else full
+            if False in ends.valid.tolist():
                 return None
-            force = state.force
-            r = G @ force.ravel() - tau
-            if math.sqrt(float(r @ r)) <= tol * norm:
+            force = ends.force
+            r = G.dot(force.ravel()) - tau
+            err = math.sqrt(float(r.dot(r)))
+            if err <= tol * norm:
                 break
             if iterations == max_iterations:
                 return None
-            step, info = _solve_small(np.einsum("vmk,mk->vm", G3, state.dforce), r)
+            if full is None:
+                full, trust = cables.state(p), False  # not converged after all
+            step, info = _solve_small(np.einsum("vmk,mk->vm", G3, full.dforce), r)
             if info:
                 return None
             new = p - step
-            if not (new > floor2).all():
-                damped, stop = _damped(p[None], -step[None], 0.5 * floor2[None], np.array([cap]))
+            values = new.tolist()
+            if all(x > f for x, f in zip(values, floors)):
+                size = max(map(abs, values))
+                last = trust and max(map(abs, step.tolist())) ** 2 <= tol * size * size
+            else:
+                half = 0.5 * np.array(floors)
+                damped, stop = _damped(p[None], -step[None], half[None], np.array([cap]))
                 if stop[0]:
                     return None
-                new = damped[0]
-            if not np.abs(new).max() <= cap:
+                new, last = damped[0], False
+                values = new.tolist()
+            if not all(abs(x) <= cap for x in values):  # False for NaN
                 return None
             p = new
-        tension, anchor_tension = state.tension, state.anchor_tension
-        low, high = np.minimum(tension, anchor_tension), np.maximum(tension, anchor_tension)
-        if not ((low >= lo).all() and (high <= hi).all()):
+        tension, anchor_tension = ends.tension, ends.anchor_tension
+        if not all(
+            low <= x <= high and low <= y <= high
+            for x, y, low, high in zip(tension.tolist(), anchor_tension.tolist(), los, his)
+        ):
             return None
-        horizontal, lengths, unstretched = state.horizontal, state.length, state.unstretched
-        wrench = S6 @ force.ravel()
+        horizontal, lengths, unstretched = ends.horizontal, ends.length, ends.unstretched
+        wrench = S6.dot(force.ravel())
     return InverseDynamicsResult(
         tensions=tension[None],
         anchor_tensions=anchor_tension[None],
         horizontal=horizontal[None],
         lengths=lengths[None],
         unstretched=unstretched[None],
-        feasible=np.ones(1, dtype=bool),
+        feasible=np.array([True]),
         reason=[""],
-        residual=np.array([math.sqrt(float(r @ r)) / norm]),
+        residual=np.array([err / norm]),
         iterations=np.array([iterations]),
         wrench=tau[None],
         model=model.name,

@@ -506,7 +506,7 @@ class CableRobot:
             type(x) is np.ndarray
             and x.dtype == np.float64
             and x.shape == (size,)
-            and math.isfinite(x @ x)  # (overflow to inf takes the thorough path below)
+            and math.isfinite(x.dot(x))  # (overflow to inf takes the thorough path below)
         ):
             return x.reshape(1, size), False  # one finite sample, as a control loop passes it
         try:
@@ -830,10 +830,10 @@ class CableRobot:
         joint, anchors, offsets_t = self._platform_data
         model, data = self.model, self.data
         pin.computeJointJacobians(model, data, q)
-        placement = data.oMi[joint]
-        lever = (placement.rotation @ offsets_t).T
+        placement = data.oMi[joint].homogeneous  # one copy of the joint's placement
+        lever = (placement[:3, :3] @ offsets_t).T
         jac = pin.getJointJacobian(model, data, joint, pin.LOCAL_WORLD_ALIGNED)
-        return anchors, lever + placement.translation, lever, jac.reshape(6, self.nv).T
+        return anchors, lever + placement[:3, 3], lever, jac.reshape(6, self.nv).T
 
     def wrench_matrix(self, q: ArrayLike) -> FloatArray:
         """Structure (wrench) matrix of a platform robot: ``(6, m)`` or ``(n, 6, m)``.

@@ -12,7 +12,9 @@ Models are registered by name in :data:`CABLE_MODELS`;
 ``inverse_dynamics(robot, ..., cable_model="name")`` builds the model with
 ``CABLE_MODELS[name].from_cables(robot.cables)``. To add a model: subclass
 :class:`CableModel`, set ``name``, implement ``from_cables`` and ``state``,
-and add the class to :data:`CABLE_MODELS` (or :func:`register`).
+and add the class to :data:`CABLE_MODELS` (or :func:`register`). A model
+whose state has per-pose work may also override ``at`` (a
+:class:`CablesAt`: the model at fixed end points, what one-pose solvers call).
 
 ``state`` never raises for a per-sample numerical problem (a non-converged
 solve, a degenerate span): those entries get ``valid = False`` and NaN
@@ -71,6 +73,30 @@ class CableState(NamedTuple):
     valid: BoolArray
 
 
+class CableEnds(NamedTuple):
+    """What a :class:`CableState` says of the cable ends, without the derivatives.
+
+    Attributes:
+        force: Force of each cable on its attachment B, ``(..., m, 3)`` [N].
+        anchor_force: Force of each cable on its anchor A, ``(..., m, 3)`` [N].
+        tension: Tension at B [N].
+        anchor_tension: Tension at A (the winch end) [N].
+        horizontal: Horizontal component of the tension at B [N].
+        length: Arc length (stretched) [m].
+        unstretched: Unstretched length [m].
+        valid: ``(..., m)`` True where the model is defined (see :class:`CableState`).
+    """
+
+    force: FloatArray
+    anchor_force: FloatArray
+    tension: FloatArray
+    anchor_tension: FloatArray
+    horizontal: FloatArray
+    length: FloatArray
+    unstretched: FloatArray
+    valid: BoolArray
+
+
 class HeldState(NamedTuple):
     """Cables of given unstretched lengths between given end points (leading axes ``(..., m)``).
 
@@ -102,6 +128,49 @@ class HeldState(NamedTuple):
     valid: BoolArray
 
 
+class CablesAt:
+    """A cable model's cables between fixed end points (see :meth:`CableModel.at`).
+
+    For a solver that evaluates many parameters at one pose (a Newton loop
+    in a control loop's call): ``state(p)`` equals
+    ``model.state(anchor, attach, p)``, ``ends(p)`` its fields without the
+    derivatives (for the last iterate, where no step follows), and
+    ``weight_share()`` and ``minimum_parameter()`` the model's at these end
+    points. Models may subclass it to do their per-pose work once; this base
+    calls the model. The end points are read as they are at each call of
+    this base, at construction by a subclass: do not change them in place.
+
+    Args:
+        model: The cable model.
+        anchor: A ``(..., m, 3)`` [m].
+        attach: B ``(..., m, 3)`` [m].
+    """
+
+    def __init__(self, model: CableModel, anchor: ArrayLike, attach: ArrayLike) -> None:
+        self.model = model
+        self.anchor, self.attach = anchor, attach
+
+    def state(self, parameter: ArrayLike) -> CableState:
+        """``model.state(anchor, attach, parameter)``: forces and lengths at parameters [N]."""
+        return self.model.state(self.anchor, self.attach, parameter)
+
+    def ends(self, parameter: ArrayLike) -> CableEnds:
+        """``state(parameter)`` without its derivatives."""
+        s = self.state(parameter)
+        return CableEnds(
+            s.force, s.anchor_force, s.tension, s.anchor_tension, s.horizontal, s.length,
+            s.unstretched, s.valid,
+        )  # fmt: skip
+
+    def weight_share(self) -> FloatArray:
+        """``model.weight_share(anchor, attach)`` ``(..., m)`` [N]."""
+        return self.model.weight_share(self.anchor, self.attach)
+
+    def minimum_parameter(self) -> FloatArray:
+        """``model.minimum_parameter(anchor, attach)`` ``(..., m)`` [N]."""
+        return self.model.minimum_parameter(self.anchor, self.attach)
+
+
 class CableModel(ABC):
     """One cable model for all cables of a robot (one free span each)."""
 
@@ -122,6 +191,14 @@ class CableModel(ABC):
     @abstractmethod
     def state(self, anchor: ArrayLike, attach: ArrayLike, parameter: ArrayLike) -> CableState:
         """Cable state for world points A, B ``(..., m, 3)`` [m] and parameters ``(..., m)`` [N]."""
+
+    def at(self, anchor: ArrayLike, attach: ArrayLike) -> CablesAt:
+        """The cables between end points A, B ``(..., m, 3)`` [m], for many parameters there.
+
+        ``at(A, B).state(p)`` equals ``state(A, B, p)``; a model whose state
+        has per-pose work (chords, planes) overrides this to do it once.
+        """
+        return CablesAt(self, anchor, attach)
 
     def for_spans(self, span_cable: NDArray[np.int_]) -> CableModel:
         """The model applied span by span: per-cable parameters repeated per span.
@@ -224,7 +301,9 @@ def cable_model(name: str | CableModel, cables: Sequence[Cable]) -> CableModel:
 
 __all__ = [
     "CABLE_MODELS",
+    "CableEnds",
     "CableModel",
+    "CablesAt",
     "CableState",
     "HeldState",
     "Catenary",

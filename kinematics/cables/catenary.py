@@ -55,7 +55,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from cablekit.errors import CatenaryError
-from cablekit.kinematics.cables import CableModel, CableState, HeldState
+from cablekit.kinematics.cables import (
+    CableEnds,
+    CableModel,
+    CablesAt,
+    CableState,
+    HeldState,
+)
 
 if TYPE_CHECKING:
     from cablekit.robots.spec import Cable
@@ -907,27 +913,58 @@ def _inelastic_kernel(
 
     The formulas of :func:`_inelastic` and :func:`_inelastic_tangent` along p
     (dlam = -lam/p, dH = H/p, dK = -K coth(lam) dlam), written once for
-    numpy arrays (``np.sqrt``, ``np.sinh``) and for floats (``math``).
+    numpy arrays (``np.sqrt``, ``np.sinh``) and for floats (``math``): the
+    geometry (:func:`_inelastic_geometry`), then what depends on p
+    (:func:`_inelastic_at`).
 
     Returns:
         (u_x, u_y, H, V_A, T_A, V_B, T_B, L, dV_A, dT_A, dV_B, dT_B), u the
         chord's horizontal direction over the chord length [-], forces [N],
         L [m], derivatives along p [-].
     """
+    return _inelastic_at(_inelastic_geometry(dx, dy, rise, w, sqrt), p, w, sqrt, sinh)
+
+
+def _inelastic_geometry(
+    dx: _Num, dy: _Num, rise: _Num, w: _Num, sqrt: Callable[[_Num], _Num]
+) -> tuple[_Num, ...]:
+    """The part of :func:`_inelastic_kernel` that does not depend on p.
+
+    Returns:
+        (u_x, u_y, span, chord, w chord / 2, w rise / 2) [-, -, m, m, N, N].
+    """
     span2 = dx * dx + dy * dy
     chord = sqrt(span2 + rise * rise)
-    lam = 0.5 * w * chord / p
+    return dx / chord, dy / chord, sqrt(span2), chord, 0.5 * w * chord, 0.5 * w * rise
+
+
+def _inelastic_at(
+    geometry: tuple[_Num, ...],
+    p: _Num,
+    w: _Num,
+    sqrt: Callable[[_Num], _Num],
+    sinh: Callable[[_Num], _Num],
+    derivatives: bool = True,
+) -> tuple[_Num, ...]:
+    """:func:`_inelastic_kernel` from its :func:`_inelastic_geometry`.
+
+    Without ``derivatives`` only its first eight values, (u_x, ..., L).
+    """
+    ux, uy, span, chord, half_wc, half_wh = geometry
+    lam = half_wc / p
     sh = sinh(lam)
     ch = sqrt(1.0 + sh * sh)
     inv_p = 1.0 / p
-    H = p * sqrt(span2) / chord
-    K = 0.5 * w * rise / sh
+    H = p * span / chord
+    K = half_wh / sh
     S = sqrt(H * H + K * K)
     hs, hc = H * sh, H * ch
     va = K * ch + S * sh
     ta = S * ch + K * sh
     vb = (K - hs) * (K + hs) / va
     tb = (K * K + hc * hc) / ta
+    if not derivatives:
+        return ux, uy, H, va, ta, vb, tb, 2.0 * S * sh / w
     dlam = -lam * inv_p
     dH = H * inv_p
     dK = -K * ch / sh * dlam
@@ -936,7 +973,85 @@ def _inelastic_kernel(
     dta = dS * ch + dK * sh + va * dlam
     dvb = (2.0 * (K * dK - hs * (sh * dH + hc * dlam)) - vb * dva) / va
     dtb = (2.0 * (K * dK + hc * (ch * dH + hs * dlam)) - tb * dta) / ta
-    return dx / chord, dy / chord, H, va, ta, vb, tb, 2.0 * S * sh / w, dva, dta, dvb, dtb
+    return ux, uy, H, va, ta, vb, tb, 2.0 * S * sh / w, dva, dta, dvb, dtb
+
+
+#: One cable of a float-path pose: its kernel geometry, unit weight and slack floor.
+_FloatCable = tuple[tuple[float, ...], float, float]
+
+
+def _float_cables(d: FloatArray, w: FloatArray) -> list[_FloatCable] | None:
+    """The float path's per-cable data of one pose ``d = A - B`` ``(m, 3)``; None if rise <= 0.
+
+    The floor is the chord tension below which the cable is slack
+    (lambda = w c / 2p >= :data:`SLACK_LAMBDA`) [N].
+    """
+    ws = w.tolist()
+    if len(ws) != len(d):
+        ws = np.broadcast_to(w, (len(d),)).tolist()
+    slack = 0.5 / SLACK_LAMBDA
+    sqrt, hypot = math.sqrt, math.hypot
+    cables = []
+    for (dx, dy, rise), wi in zip(d.tolist(), ws):
+        if not rise > 0:
+            return None
+        cables.append(
+            (_inelastic_geometry(dx, dy, rise, wi, sqrt), wi, slack * wi * hypot(dx, dy, rise))
+        )
+    return cables
+
+
+def _float_state(cables: list[_FloatCable], p: list[float]) -> CableState | None:
+    """The state of one pose's few cables at chord tensions ``p`` [N], on Python floats.
+
+    numpy's per-call overhead dominates for a handful of cables (a control
+    loop's call); the kernel is the same (:func:`_inelastic_at`). None when
+    some cable is not a proper inelastic catenary at its p (the general path
+    then runs).
+    """
+    sqrt, sinh, inf = math.sqrt, math.sinh, math.inf
+    rows: list[float] = []
+    for (geometry, wi, floor), pi in zip(cables, p):
+        if not inf > pi > floor:
+            return None
+        ux, uy, H, va, ta, vb, tb, length, dva, dta, dvb, dtb = _inelastic_at(
+            geometry, pi, wi, sqrt, sinh
+        )
+        fx, fy = pi * ux, pi * uy
+        # the CableState's columns, in the order of the views taken below
+        rows += (fx, fy, vb, ux, uy, dvb, -fx, -fy, -va, -ux, -uy, -dva,
+                 tb, ta, H, length, dtb, dta)  # fmt: skip
+    m = len(cables)
+    table = np.fromiter(rows, float, 18 * m).reshape(m, 18)
+    # the views unpack in C: force, dforce, anchor_force, danchor_force, then
+    # tension, anchor_tension, horizontal, length (= unstretched), dtension,
+    # danchor_tension
+    force, dforce, anchor_force, danchor = table[:, :12].reshape(m, 4, 3).transpose(1, 0, 2)
+    tb, ta, horizontal, length, dtb, dta = table.T[12:]
+    valid = np.empty(m, dtype=bool)
+    valid.fill(True)
+    return CableState(
+        force, dforce, anchor_force, danchor, tb, ta, horizontal, length, length, dtb, dta, valid
+    )
+
+
+def _float_ends(cables: list[_FloatCable], p: list[float]) -> CableEnds | None:
+    """:func:`_float_state` without the derivatives (None where it is None)."""
+    sqrt, sinh, inf = math.sqrt, math.sinh, math.inf
+    rows: list[float] = []
+    for (geometry, wi, floor), pi in zip(cables, p):
+        if not inf > pi > floor:
+            return None
+        ux, uy, H, va, ta, vb, tb, length = _inelastic_at(geometry, pi, wi, sqrt, sinh, False)
+        fx, fy = pi * ux, pi * uy
+        rows += (fx, fy, vb, -fx, -fy, -va, tb, ta, H, length)
+    m = len(cables)
+    table = np.fromiter(rows, float, 10 * m).reshape(m, 10)
+    force, anchor_force = table[:, :6].reshape(m, 2, 3).transpose(1, 0, 2)
+    tb, ta, horizontal, length = table.T[6:]
+    valid = np.empty(m, dtype=bool)
+    valid.fill(True)
+    return CableEnds(force, anchor_force, tb, ta, horizontal, length, length, valid)
 
 
 def _kernel_state(
@@ -1043,6 +1158,7 @@ class Catenary(CableModel):
         self._inv_ea = _inverse_ea(self.ea)
         self._elastic = bool(np.isfinite(self.ea).any())
         self._floor_factor = (0.5 / SLACK_LAMBDA) * self.unit_weight
+        self._half_weight = 0.5 * self.unit_weight
 
     @classmethod
     def from_cables(cls, cables: Sequence[Cable]) -> Catenary:
@@ -1167,36 +1283,21 @@ class Catenary(CableModel):
         return _kernel_state(d.shape, p, columns)
 
     def _inelastic_floats(self, d: FloatArray, p: FloatArray, w: FloatArray) -> CableState | None:
-        """:meth:`state` of one unbatched pose's few cables, on Python floats.
+        """:meth:`state` of one unbatched pose's few cables on Python floats (:func:`_float_state`).
 
-        numpy's per-call overhead dominates for a handful of cables (a control
-        loop's call); the kernel is the same (:func:`_inelastic_kernel`). None
-        when some cable is not a proper inelastic catenary (the general path
-        then runs).
+        None when some cable is not a proper inelastic catenary (the general
+        path then runs).
         """
-        ws = w.tolist() if w.size == p.size else [float(w)] * p.size
-        slack = 0.5 / SLACK_LAMBDA
-        sqrt, sinh, hypot, inf = math.sqrt, math.sinh, math.hypot, math.inf
-        rows: list[float] = []
-        for (dx, dy, rise), pi, wi in zip(d.tolist(), p.tolist(), ws):
-            if not (rise > 0 and inf > pi > slack * wi * hypot(dx, dy, rise)):
-                return None
-            ux, uy, H, va, ta, vb, tb, length, dva, dta, dvb, dtb = _inelastic_kernel(
-                dx, dy, rise, pi, wi, sqrt, sinh
-            )
-            fx, fy = pi * ux, pi * uy
-            # the CableState's columns, in the order of the views taken below
-            rows += (fx, fy, vb, ux, uy, dvb, -fx, -fy, -va, -ux, -uy, -dva,
-                     tb, ta, H, length, dtb, dta)  # fmt: skip
-        m = len(ws)
-        table = np.fromiter(rows, float, 18 * m).reshape(m, 18)
-        # force, dforce, anchor_force, danchor_force, tension, anchor_tension,
-        # horizontal, length, unstretched, dtension, danchor_tension, valid
-        return CableState(
-            table[:, 0:3], table[:, 3:6], table[:, 6:9], table[:, 9:12], table[:, 12],
-            table[:, 13], table[:, 14], table[:, 15], table[:, 15], table[:, 16], table[:, 17],
-            np.ones(m, dtype=bool),
-        )  # fmt: skip
+        cables = _float_cables(d, w)
+        return None if cables is None else _float_state(cables, p.tolist())
+
+    def at(self, anchor: ArrayLike, attach: ArrayLike) -> CablesAt:
+        """The catenaries between end points A, B ``(..., m, 3)`` [m]; see :meth:`CableModel.at`.
+
+        The chords, and for one unbatched pose of a few inelastic cables the
+        float kernel's geometry, are computed once for every ``state``.
+        """
+        return _CatenaryAt(self, anchor, attach)
 
     def minimum_parameter(self, anchor: ArrayLike, attach: ArrayLike) -> FloatArray:
         """Chord tension below which the catenary is slack (w c / 2p >= 300): w c / 600 [N]."""
@@ -1266,7 +1367,7 @@ class Catenary(CableModel):
     def weight_share(self, anchor: ArrayLike, attach: ArrayLike) -> FloatArray:
         """Half of each cable's weight, w c / 2 [N] for chord c (``CableModel.weight_share``)."""
         d = np.subtract(anchor, attach, dtype=float)
-        return np.asarray(0.5 * self.unit_weight * np.sqrt(np.einsum("...k,...k->...", d, d)))
+        return np.asarray(self._half_weight * np.sqrt(np.einsum("...k,...k->...", d, d)))
 
     def profile(
         self, anchor: ArrayLike, attach: ArrayLike, parameter: ArrayLike
@@ -1291,3 +1392,45 @@ class Catenary(CableModel):
         """
         prof, _ = self.profile(anchor, attach, parameter)
         return catenary_shape(anchor, attach, self.unit_weight, prof, self.ea, num)
+
+
+class _CatenaryAt(CablesAt):
+    """:class:`Catenary` cables between fixed end points (:meth:`Catenary.at`)."""
+
+    def __init__(self, model: Catenary, anchor: ArrayLike, attach: ArrayLike) -> None:
+        super().__init__(model, anchor, attach)
+        self._catenary = model
+        d = np.subtract(anchor, attach, dtype=float)
+        self._chord = np.sqrt(np.einsum("...k,...k->...", d, d))
+        self._shape = d.shape[:-1]
+        # the float path of Catenary.state, where it applies, with its geometry done
+        small = not model.elastic and d.ndim == 2 and len(d) <= SMALL
+        self._floats = _float_cables(d, model.unit_weight) if small else None
+
+    def state(self, parameter: ArrayLike) -> CableState:
+        """``model.state(anchor, attach, parameter)``."""
+        if self._floats is not None:
+            p = np.asarray(parameter, dtype=float)
+            if p.shape == self._shape:
+                one = _float_state(self._floats, p.tolist())
+                if one is not None:
+                    return one
+        return self._catenary.state(self.anchor, self.attach, parameter)
+
+    def ends(self, parameter: ArrayLike) -> CableEnds:
+        """``state(parameter)`` without its derivatives."""
+        if self._floats is not None:
+            p = np.asarray(parameter, dtype=float)
+            if p.shape == self._shape:
+                one = _float_ends(self._floats, p.tolist())
+                if one is not None:
+                    return one
+        return super().ends(parameter)
+
+    def weight_share(self) -> FloatArray:
+        """``model.weight_share(anchor, attach)`` [N]."""
+        return np.asarray(self._catenary._half_weight * self._chord)
+
+    def minimum_parameter(self) -> FloatArray:
+        """``model.minimum_parameter(anchor, attach)`` [N]."""
+        return np.asarray(self._catenary._floor_factor * self._chord)

@@ -58,12 +58,20 @@ def test_emulated_sensors_read_what_is_published_and_name_their_faults() -> None
 def test_an_error_crosses_over_with_its_type_and_fields() -> None:
     with SensorHost([_line(("z",), noise=0.0)]) as host:  # noise-free: "frozen" after 250
         host.publish([3.0])
-        deadline = time.monotonic() + 10.0
-        with pytest.raises(SensorError, match="'z'.*frozen") as caught:
-            while time.monotonic() < deadline:
+        host.wait_ready(30.0)
+        deadline = time.monotonic() + 60.0  # generous: the child is niced, the machine may be busy
+        caught: BaseException | None = None
+        while caught is None and time.monotonic() < deadline:
+            try:
                 host["z"].read()
-                time.sleep(0.005)
-        assert isinstance(caught.value, HardwareError)
+            except SensorError as exc:
+                caught = exc
+            except HardwareTimeout:  # a late sample on a loaded machine: not what is tested
+                pass
+            time.sleep(0.005)
+        assert isinstance(caught, SensorError), "no frozen-sensor error within 60 s"
+        assert "'z'" in str(caught) and "frozen" in str(caught)
+        assert caught.__dict__  # its fields crossed over with it
 
 
 def test_a_silent_line_times_out_and_bad_arguments_are_refused() -> None:

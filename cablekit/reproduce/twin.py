@@ -515,7 +515,7 @@ def _fault(out: Path, plots: bool, numbers: dict[str, Any]) -> list[str]:
         f"after {result.cycles} cycles ({result.fault}); zero current on all 12 drives "
         f"{'yes' if zero else 'NO'} ({latency:.3f} ms after detection). Unpowered, the rotors "
         f"coast {coast * 1e3:.3f} mm of cable and friction then holds the screws (at zero current "
-        f"the cable load is below the Coulomb torque): the loaded arm settles on the held runs, "
+        f"the cable load is below the Coulomb torque): the loaded arm swings on the held runs, "
         f"the tip {moved[2] * 1e3:+.3f} mm in z, {tip_speed * 1e3:.2g} mm/s after {SAG_SECONDS:g} s"
     ]
 

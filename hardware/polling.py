@@ -24,12 +24,28 @@ import math
 import threading
 import time
 from collections.abc import Callable, Sequence
+from typing import Any
 
 from cablekit.errors import HardwareError, HardwareTimeout
 from cablekit.hardware.closing import Closing
 from cablekit.hardware.sensors import TensionSensor
 
 __all__ = ["PolledSensor", "SensorPoller"]
+
+
+def wait_for_samples(sensors: Sequence[Any], timeout: float) -> None:
+    """Wait until every one of ``sensors`` (each with ``name`` and ``samples``) has a sample.
+
+    Raises:
+        HardwareTimeout: Some sensor had none within ``timeout`` [s], naming them.
+    """
+    deadline = time.monotonic() + timeout
+    while (waiting := [p.name for p in sensors if p.samples == 0]) and (
+        time.monotonic() < deadline
+    ):
+        time.sleep(1e-3)
+    if waiting:
+        raise HardwareTimeout("tension sensor", waiting, timeout)
 
 
 class PolledSensor:
@@ -144,13 +160,7 @@ class SensorPoller(Closing):
         Raises:
             HardwareTimeout: Some sensor had none within ``timeout`` [s].
         """
-        deadline = time.monotonic() + timeout
-        while (waiting := [p.name for p in self.sensors if p.samples == 0]) and (
-            time.monotonic() < deadline
-        ):
-            time.sleep(1e-3)
-        if waiting:
-            raise HardwareTimeout("tension sensor", waiting, timeout)
+        wait_for_samples(self.sensors, timeout)
 
     def close(self) -> None:
         """Stop the thread (after the read in progress; idempotent)."""

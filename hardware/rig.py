@@ -60,10 +60,10 @@ from cablekit.hardware.c610 import MAX_CURRENT, MultiTurnEncoder
 from cablekit.hardware.closing import Closing
 from cablekit.hardware.emulator import EmulatedGroup
 from cablekit.hardware.motors import C610Group
-from cablekit.hardware.plant import CablePlant, SimulatedTensionSensor
+from cablekit.hardware.plant import CablePlant
 from cablekit.hardware.polling import PolledSensor, SensorPoller
-from cablekit.hardware.sensor_host import LineSpec, SensorHost
-from cablekit.hardware.sensors import ModbusTensionSensor, RegisterMap
+from cablekit.hardware.sensor_host import LineSpec, SensorHost, open_line
+from cablekit.hardware.sensors import RegisterMap
 
 if TYPE_CHECKING:
     import can
@@ -517,8 +517,6 @@ def _build(cls: type[Rig], robot: CableRobot, hardware: HardwareSpec, **options:
     """Open the buses, drives, sensor lines (emulated or real) of ``hardware``."""
     import can
 
-    from cablekit.hardware.modbus_server import LoopbackModbusServer
-
     interface: str = options["can_interface"]
     rate: float = options["rate_hz"]
     max_age = 3.0 / rate  # feedback older than three loop periods is stale
@@ -584,32 +582,32 @@ def _build(cls: type[Rig], robot: CableRobot, hardware: HardwareSpec, **options:
             raise HardwareError(
                 f"serial = {list(ports)}; valid: one port per RS485 line ({hardware.sensor_lines})"
             )
-        if options["sensor_process"]:
-            specs = []
-            for line, line_budget in lines.items():
-                on_line = hardware.on_line(line)
-                if ports is None:
-                    for name in on_line:
-                        if name not in plants:
-                            raise HardwareError(
-                                f"emulated sensors need emulated drives (cable {name}); valid: "
-                                "serial=[...] with real drives"
-                            )
-                specs.append(
-                    LineSpec(
-                        names=tuple(on_line),
-                        units=tuple(h.sensor_unit for h in on_line.values()),
-                        register_map=register_map,
-                        timeout=float(options["sensor_timeout"]),
-                        max_age=options["sensor_age_margin"] * line_budget.max_age,
-                        period=line_budget.sensors * line_budget.transaction_time,
-                        serial=None if ports is None else ports[line],
-                        baudrate=int(hardware.sensor_baud),
-                        noise=float(options["sensor_noise"]),
-                        resolution=0.01,
-                        seeds=tuple(h.sensor_line * 256 + h.sensor_unit for h in on_line.values()),
-                    )
+        specs = []
+        for line, line_budget in lines.items():
+            on_line = hardware.on_line(line)
+            if ports is None:
+                for name in on_line:
+                    if name not in plants:
+                        raise HardwareError(
+                            f"emulated sensors need emulated drives (cable {name}); valid: "
+                            "serial=[...] with real drives"
+                        )
+            specs.append(
+                LineSpec(
+                    names=tuple(on_line),
+                    units=tuple(h.sensor_unit for h in on_line.values()),
+                    register_map=register_map,
+                    timeout=float(options["sensor_timeout"]),
+                    max_age=options["sensor_age_margin"] * line_budget.max_age,
+                    period=line_budget.sensors * line_budget.transaction_time,
+                    serial=None if ports is None else ports[line],
+                    baudrate=int(hardware.sensor_baud),
+                    noise=float(options["sensor_noise"]),
+                    resolution=0.01,
+                    seeds=tuple(h.sensor_line * 256 + h.sensor_unit for h in on_line.values()),
                 )
+            )
+        if options["sensor_process"]:
             sensor_host = SensorHost(specs, nice=options["sensor_nice"])
             pollers.append(sensor_host)  # type: ignore[arg-type]
             servers.update(sensor_host.servers)  # type: ignore[arg-type]
@@ -617,60 +615,13 @@ def _build(cls: type[Rig], robot: CableRobot, hardware: HardwareSpec, **options:
             if ports is None:
                 sensor_host.publish([plants[s.name].tension for s in sensor_host.sensors])
         else:
-            for line, line_budget in lines.items():
-                on_line = hardware.on_line(line)
-                timeout = float(options["sensor_timeout"])
-                if ports is None:
-                    readers = {}
-                    for name, h in on_line.items():
-                        if name not in plants:
-                            raise HardwareError(
-                                f"emulated sensors need emulated drives (cable {name}); valid: "
-                                "serial=[...] with real drives"
-                            )
-                        simulated = SimulatedTensionSensor(
-                            plants[name],
-                            name,
-                            noise=options["sensor_noise"],
-                            resolution=0.01,
-                            seed=h.sensor_line * 256 + h.sensor_unit,
-                        )
-                        readers[h.sensor_unit] = simulated.read
-                    server = servers[line] = LoopbackModbusServer(readers, register_map)
-                    from pymodbus import FramerType
-                    from pymodbus.client import ModbusTcpClient
-
-                    client: Any = ModbusTcpClient(
-                        "127.0.0.1",
-                        port=server.port,
-                        framer=FramerType.RTU,
-                        timeout=timeout,
-                        retries=0,
-                    )
-                else:
-                    from pymodbus import FramerType
-                    from pymodbus.client import ModbusSerialClient
-
-                    client = ModbusSerialClient(
-                        ports[line],
-                        framer=FramerType.RTU,
-                        baudrate=int(hardware.sensor_baud),
-                        timeout=timeout,
-                        retries=0,
-                    )
-                line_sensors = [
-                    ModbusTensionSensor(
-                        client,
-                        RegisterMap(**{**_fields(register_map), "unit_id": h.sensor_unit}),
-                        name=name,
-                        timeout=timeout,
-                    )
-                    for name, h in on_line.items()
-                ]
+            for line, line_spec in zip(lines, specs):
+                line_plants = [plants[c] for c in line_spec.names] if ports is None else None
+                server, line_sensors = open_line(line_spec, line_plants)
+                if server is not None:
+                    servers[line] = server
                 poller = SensorPoller(
-                    line_sensors,
-                    max_age=options["sensor_age_margin"] * line_budget.max_age,
-                    period=line_budget.sensors * line_budget.transaction_time,
+                    line_sensors, max_age=line_spec.max_age, period=line_spec.period
                 )
                 pollers.append(poller)
                 for polled in poller.sensors:
@@ -705,9 +656,3 @@ def _build(cls: type[Rig], robot: CableRobot, hardware: HardwareSpec, **options:
         buses=buses,
         host=sensor_host,
     )
-
-
-def _fields(register_map: RegisterMap) -> dict[str, Any]:
-    from dataclasses import fields
-
-    return {f.name: getattr(register_map, f.name) for f in fields(register_map)}

@@ -43,6 +43,7 @@ import numpy as np
 
 from cablekit.errors import HardwareError, HardwareTimeout
 from cablekit.hardware.closing import Closing
+from cablekit.hardware.polling import wait_for_samples
 from cablekit.hardware.sensors import RegisterMap
 
 __all__ = ["HostedSensor", "LineSpec", "SensorHost"]
@@ -317,13 +318,7 @@ class SensorHost(Closing):
         Raises:
             HardwareTimeout: Some sensor had none within ``timeout`` [s].
         """
-        deadline = time.monotonic() + timeout
-        while (waiting := [s.name for s in self.sensors if s.samples == 0]) and (
-            time.monotonic() < deadline
-        ):
-            time.sleep(1e-3)
-        if waiting:
-            raise HardwareTimeout("tension sensor", waiting, timeout)
+        wait_for_samples(self.sensors, timeout)
 
     def close(self) -> None:
         """Stop the child (after its reads in progress) and free the memory (idempotent)."""
@@ -388,6 +383,56 @@ def _load_error(data: bytes, name: str) -> BaseException:
         return HardwareError(f"sensor {name!r}: its read failed (the error did not cross over)")
 
 
+def open_line(line: LineSpec, plants: Sequence[Any] | None) -> tuple[Any, list[Any]]:
+    """Open one line's sensors: ``(server, sensors)``, in this process.
+
+    Emulated (``line.serial`` is ``None``): ``plants`` (one per sensor, each
+    with a ``tension`` [N]) are read by :class:`~cablekit.hardware.plant.SimulatedTensionSensor`
+    (the line's noise, resolution and seeds) behind a
+    :class:`~cablekit.hardware.modbus_server.LoopbackModbusServer`; real: the
+    serial port, and ``server`` is ``None``. The sensors are
+    :class:`~cablekit.hardware.ModbusTensionSensor` objects sharing the line's client.
+    """
+    from pymodbus import FramerType
+    from pymodbus.client import ModbusSerialClient, ModbusTcpClient
+
+    from cablekit.hardware.modbus_server import LoopbackModbusServer
+    from cablekit.hardware.plant import SimulatedTensionSensor
+    from cablekit.hardware.sensors import ModbusTensionSensor
+
+    server = None
+    client: Any
+    if line.serial is None:
+        if plants is None or len(plants) != len(line.names):
+            raise HardwareError(f"emulated line {line.names}: valid: one plant per sensor")
+        readers = {
+            unit: SimulatedTensionSensor(
+                plant, name, noise=line.noise, resolution=line.resolution, seed=seed
+            ).read
+            for unit, plant, name, seed in zip(line.units, plants, line.names, line.seeds)
+        }
+        server = LoopbackModbusServer(readers, line.register_map)
+        client = ModbusTcpClient(
+            "127.0.0.1", port=server.port, framer=FramerType.RTU, timeout=line.timeout, retries=0
+        )
+    else:
+        client = ModbusSerialClient(
+            line.serial,
+            framer=FramerType.RTU,
+            baudrate=line.baudrate,
+            timeout=line.timeout,
+            retries=0,
+        )
+    fields = {f: getattr(line.register_map, f) for f in line.register_map.__dataclass_fields__}
+    sensors = [
+        ModbusTensionSensor(
+            client, RegisterMap(**{**fields, "unit_id": unit}), name=name, timeout=line.timeout
+        )
+        for name, unit in zip(line.names, line.units)
+    ]
+    return server, sensors
+
+
 class _Truth:
     """The plant a child's emulated sensor reads: the published tension."""
 
@@ -432,9 +477,7 @@ def _host_main(shm_name: str, n: int, lines: list[LineSpec], report: Any, wait: 
     from multiprocessing import resource_tracker
 
     from cablekit.hardware.modbus_server import LoopbackModbusServer
-    from cablekit.hardware.plant import SimulatedTensionSensor
     from cablekit.hardware.polling import SensorPoller
-    from cablekit.hardware.sensors import ModbusTensionSensor
 
     shm = shared_memory.SharedMemory(name=shm_name)
     resource_tracker.unregister(shm._name, "shared_memory")  # type: ignore[attr-defined]  # the parent unlinks it
@@ -445,49 +488,13 @@ def _host_main(shm_name: str, n: int, lines: list[LineSpec], report: Any, wait: 
     try:
         k = 0
         for line in lines:
-            fields = {
-                f: getattr(line.register_map, f) for f in line.register_map.__dataclass_fields__
-            }
             indices = list(range(k, k + len(line.names)))
             k += len(line.names)
-            if line.serial is None:
-                readers = {
-                    unit: SimulatedTensionSensor(
-                        _Truth(truth, i),  # type: ignore[arg-type]  # a plant: has .tension
-                        name,
-                        noise=line.noise,
-                        resolution=line.resolution,
-                        seed=seed,
-                    ).read
-                    for unit, i, name, seed in zip(line.units, indices, line.names, line.seeds)
-                }  # fmt: skip
-                server = LoopbackModbusServer(readers, line.register_map)
+            plants = [_Truth(truth, i) for i in indices] if line.serial is None else None
+            server, opened = open_line(line, plants)
+            if server is not None:
                 servers.append((server, dict(zip(line.units, indices))))
-                from pymodbus import FramerType
-                from pymodbus.client import ModbusTcpClient
-
-                client: Any = ModbusTcpClient(
-                    "127.0.0.1", port=server.port, framer=FramerType.RTU, timeout=line.timeout,
-                    retries=0,
-                )  # fmt: skip
-            else:
-                from pymodbus import FramerType
-                from pymodbus.client import ModbusSerialClient
-
-                client = ModbusSerialClient(
-                    line.serial, framer=FramerType.RTU, baudrate=line.baudrate,
-                    timeout=line.timeout, retries=0,
-                )  # fmt: skip
-            sensors = [
-                _Publishing(
-                    ModbusTensionSensor(
-                        client, RegisterMap(**{**fields, "unit_id": unit}), name=name,
-                        timeout=line.timeout,
-                    ),
-                    i, samples, errors,
-                )
-                for name, unit, i in zip(line.names, line.units, indices)
-            ]  # fmt: skip
+            sensors = [_Publishing(x, i, samples, errors) for x, i in zip(opened, indices)]
             pollers.append(SensorPoller(sensors, max_age=line.max_age, period=line.period))
 
         def sync_faults() -> None:  # the parent's fault injection onto the servers

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
+from inline_robots import hanging_urdf
 from scipy.optimize import linprog
 
 import cablekit
@@ -35,16 +36,7 @@ def with_cables(robot, **changes):
 
 def hanging_robot(span, mass=6.0, height=10.0, unit_weight=3.7, ea="inf", bounds=(0.0, 1e5)):
     """A mass on a vertical prismatic joint, hung from one cable whose anchor is offset by span."""
-    urdf = f"""<robot name="hang">
-      <link name="world"/>
-      <link name="slider"><inertial><mass value="{mass}"/><origin xyz="0 0 0"/>
-        <inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>
-      <link name="anchor_link"/>
-      <joint name="z" type="prismatic"><parent link="world"/><child link="slider"/>
-        <axis xyz="0 0 1"/><limit lower="-100" upper="100" effort="1e9" velocity="10"/></joint>
-      <joint name="anchor_fix" type="fixed"><parent link="world"/><child link="anchor_link"/>
-        <origin xyz="{span} 0 {height}"/></joint>
-    </robot>"""
+    urdf = hanging_urdf(span, mass, height)
     cable = cablekit.Cable(
         "c1", ("anchor_link", "slider"), unit_weight=unit_weight, ea=float(ea),
         tension_min=bounds[0], tension_max=bounds[1],

@@ -9,6 +9,7 @@ import math
 
 import numpy as np
 import pytest
+from inline_robots import hanging_urdf
 
 import cablekit
 from cablekit.control import inverse_dynamics
@@ -161,16 +162,7 @@ def test_catenary_at_ends_below_their_anchor_takes_the_general_path():
 
 def test_one_pose_of_a_robot_with_one_joint():
     """A 1-DOF platform: pinocchio returns its 6 x 1 Jacobian as a vector."""
-    urdf = """<robot name="hang">
-      <link name="world"/>
-      <link name="slider"><inertial><mass value="6"/><origin xyz="0 0 0"/>
-        <inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>
-      <link name="anchor_link"/>
-      <joint name="z" type="prismatic"><parent link="world"/><child link="slider"/>
-        <axis xyz="0 0 1"/><limit lower="-100" upper="100" effort="1e9" velocity="10"/></joint>
-      <joint name="anchor_fix" type="fixed"><parent link="world"/><child link="anchor_link"/>
-        <origin xyz="0.1 0 10"/></joint>
-    </robot>"""
+    urdf = hanging_urdf(span=0.1, mass=6, height=10)
     cable = cablekit.Cable("c1", ("anchor_link", "slider"), unit_weight=3.7)
     robot = cablekit.load_robot(urdf, [cable], gravity=9.81)
     z = np.zeros(1)

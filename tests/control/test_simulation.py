@@ -9,6 +9,7 @@ held runs of the weight test.
 import numpy as np
 import pinocchio as pin
 import pytest
+from inline_robots import hanging_urdf
 
 import cablekit
 from cablekit.control import inverse_dynamics, simulate, weight_test
@@ -25,16 +26,7 @@ STEEL_EA = 1.0e7  # [N]
 
 def hanging_robot(mass=10.0, height=3.0, ea=1e5, span=0.0):
     """A mass [kg] on a vertical prismatic joint z, one cable to an anchor at (span, 0, height)."""
-    urdf = f"""<robot name="hang">
-      <link name="world"/>
-      <link name="slider"><inertial><mass value="{mass}"/><origin xyz="0 0 0"/>
-        <inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>
-      <link name="anchor_link"/>
-      <joint name="z" type="prismatic"><parent link="world"/><child link="slider"/>
-        <axis xyz="0 0 1"/><limit lower="-100" upper="100" effort="1e9" velocity="10"/></joint>
-      <joint name="anchor_fix" type="fixed"><parent link="world"/><child link="anchor_link"/>
-        <origin xyz="{span} 0 {height}"/></joint>
-    </robot>"""
+    urdf = hanging_urdf(span, mass, height)
     cable = cablekit.Cable("c1", ("anchor_link", "slider"), unit_weight=0.0, ea=ea)
     return cablekit.load_robot(urdf, [cable], gravity=G)
 

@@ -299,7 +299,6 @@ class ArmController:
         self._track.reset()
         self._stiff.reset()
         self._integral = np.zeros(m)
-        self._correction = np.zeros(m)
         self.correction = np.zeros(m)  #: the last impedance correction e [m]
 
     def __call__(self, t: float, measurements: Measurements) -> FloatArray:
@@ -309,8 +308,7 @@ class ArmController:
         e = np.asarray(self._track.step(force_error * self._track_scale)) - np.asarray(
             self._stiff.step(force_error * self._stiff_scale)
         )
-        v_c = (e - self._correction) / self.dt
-        self._correction = e
+        v_c = (e - self.correction) / self.dt
         self.correction = e
         g = self.gains
         v_cmd = v_d + v_c + g.kx * (x_d + e - measurements.travel)

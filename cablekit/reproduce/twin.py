@@ -50,6 +50,7 @@ from cablekit.hardware import LoopRunner, RunResult
 from cablekit.hardware.twin import Twin
 from cablekit.io import new_figure, save_figure, write_rows, write_table, write_text
 from cablekit.kinematics import plan_arm_move
+from cablekit.robots import load_robot
 
 DESCRIPTION = "seed 002: the closed-loop twin (speeds, tension, static and dynamic stiffness)"
 
@@ -330,7 +331,7 @@ def _static_run(rho: float, tensions: FloatArray | None) -> tuple[FloatArray, Tw
 
 
 def _static(out: Path, plots: bool, numbers: dict[str, Any]) -> list[str]:
-    robot = Twin("arm8").robot
+    robot = load_robot("arm8")
     q = robot.neutral()
     plan = stiffening(robot, q, loop_gain=LOOP_GAIN)
     normal, twin, rec_n = _static_run(0.0, None)

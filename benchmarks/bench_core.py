@@ -334,6 +334,25 @@ def bench_cdpr6(quick: bool, notes: list[str]) -> list[Row]:
                 ok=None if need is None else cat_ok and ratio >= need,
             )
         )
+    # what every batched inverse dynamics pays before any cable model: Pinocchio's
+    # platform geometry and rnea, one call per pose (they have no batched form)
+    floor = (
+        median_time(lambda: (robot.platform_geometry(q), robot.rnea(q, v, a)), repeat=repeat) / n
+    )
+    rows.append(
+        Row(
+            "floor: Pinocchio geometry + rnea",
+            f"{_us(floor)}/pose",
+            baseline="root hybr / floor: the largest ratio",
+            ratio=f"{root_b.time / floor:.0f}x",
+        )
+    )
+    notes.append(
+        f"the floor is {_us(floor)}/pose of Pinocchio calls (platform geometry, rnea) that "
+        f"batched catenary ID makes before any cable math; with a free catenary solve the "
+        f"ratio to root-hybr would be {root_b.time / floor:.0f}x, so >= 60x needs the six "
+        f"catenaries' Newton solve in {_us(max(root_b.time / 60 - floor, 0.0))}/pose"
+    )
     notes.append(
         f"per-pose baselines include the vectorised geometry + rnea + straight start, "
         f"{_us(setup_batch)}/pose; 'ev' = median residual evaluations per pose"

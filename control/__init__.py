@@ -1,24 +1,38 @@
-"""Inverse dynamics, tensions, stiffness, admittance, simulation and the arm's controller."""
+"""Inverse dynamics, tensions, stiffness, admittance, simulation and the arm's controller.
 
-from cablekit.control.admittance import Admittance
-from cablekit.control.arm_control import (
-    ArmController,
-    CableReference,
-    LoopGains,
-    cable_reference,
-    hold_reference,
-    stiffening,
-)
+The simulation, the arm's controller, statics, stiffness planning and the
+admittance are imported on first use (PEP 562): ``cablekit.control.workspace``
+in a Dask worker does not pay for SciPy's integrators and the controller.
+"""
+
+import importlib as _importlib
+from typing import TYPE_CHECKING
+
+# Eager: these two functions share their submodule's name, and importing a
+# submodule binds its name in the package; a lazy name would then read as the
+# module once anything imported ``cablekit.control.stiffness`` (or
+# ``.inverse_dynamics``) directly.
 from cablekit.control.inverse_dynamics import (
     CableModelKind,
     InverseDynamicsResult,
     inverse_dynamics,
 )
-from cablekit.control.simulation import Simulation, Stepper, simulate
-from cablekit.control.statics import weight_test
 from cablekit.control.stiffness import Stiffness, balancing_tensions, stiffness
-from cablekit.control.stiffness_planning import maximize_stiffness, stiffness_map
-from cablekit.control.tension_distribution import TensionDistributor, TensionResult
+
+if TYPE_CHECKING:
+    from cablekit.control.admittance import Admittance
+    from cablekit.control.arm_control import (
+        ArmController,
+        CableReference,
+        LoopGains,
+        cable_reference,
+        hold_reference,
+        stiffening,
+    )
+    from cablekit.control.simulation import Simulation, Stepper, simulate
+    from cablekit.control.statics import weight_test
+    from cablekit.control.stiffness_planning import maximize_stiffness, stiffness_map
+    from cablekit.control.tension_distribution import TensionDistributor, TensionResult
 
 __all__ = [
     "Admittance",
@@ -43,3 +57,38 @@ __all__ = [
     "stiffness_map",
     "weight_test",
 ]
+
+#: The module of each public name.
+_MODULES = {
+    "Admittance": "cablekit.control.admittance",
+    "ArmController": "cablekit.control.arm_control",
+    "CableReference": "cablekit.control.arm_control",
+    "LoopGains": "cablekit.control.arm_control",
+    "cable_reference": "cablekit.control.arm_control",
+    "hold_reference": "cablekit.control.arm_control",
+    "stiffening": "cablekit.control.arm_control",
+    "Simulation": "cablekit.control.simulation",
+    "Stepper": "cablekit.control.simulation",
+    "simulate": "cablekit.control.simulation",
+    "weight_test": "cablekit.control.statics",
+    "maximize_stiffness": "cablekit.control.stiffness_planning",
+    "stiffness_map": "cablekit.control.stiffness_planning",
+    "TensionDistributor": "cablekit.control.tension_distribution",
+    "TensionResult": "cablekit.control.tension_distribution",
+}
+
+
+def __getattr__(name: str) -> object:
+    """Import the submodule that defines ``name`` (one of :data:`__all__`)."""
+    try:
+        module = _MODULES[name]
+    except KeyError:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}") from None
+    value = getattr(_importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    """The module's names, the lazy ones included."""
+    return sorted({*globals(), *_MODULES})

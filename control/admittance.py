@@ -73,7 +73,7 @@ class Admittance:
 
     Example:
         >>> adm = Admittance(mass=1.0, damping=20.0, stiffness=100.0, dt=1e-3)
-        >>> e = [adm.step(1.0) for _ in range(5000)][-1]  # [m], -> 1 N / 100 N/m
+        >>> *_, e = (adm.step(1.0) for _ in range(5000))  # the last e [m]: -> 1 N / 100 N/m
         >>> round(e, 6)
         0.01
     """

@@ -11,8 +11,10 @@ Workloads (issue 14 targets, 2 cores, medians after a warm-up):
    Accuracy: the largest difference relative to t_max.
 3. Scale: ``cablekit workspace cogiro8`` straight, a 962 780-pose position
    grid (step 0.087 m), embedded LocalCluster with 1 and with 2 workers,
-   each in a subprocess; wall time, speed-up, peak RSS of every process of
-   the run (sampled with psutil every 0.1 s). ``--big`` adds the
+   each in a subprocess, alternating 1, 2, 1 (``--quick``) or 1, 2, 1, 2, 1:
+   wall time, speed-up (each 2-worker run against the mean of the 1-worker
+   runs around it, median), peak RSS of every process of the run (sampled
+   with psutil every 0.1 s). ``--big`` adds the
    9.96e6-pose grid (step 0.04 m) with 2 workers.
 
 The script always exits 0 (benchmarks report, they do not fail CI); the
@@ -27,6 +29,7 @@ import argparse
 import itertools
 import json
 import shutil
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -184,23 +187,35 @@ def main() -> int:
         met, total = met + ok, total + 1
     tmp = Path(tempfile.mkdtemp(prefix="bench_workspace_"))
     try:
-        grids = [(0.087, 1), (0.087, 2)] + ([(0.04, 2)] if args.big else [])
-        results = {}
+        # 1 and 2 workers alternate (1, 2, 1, ...): this machine's speed drifts by
+        # 10-30 % over minutes, so each 2-worker run is compared with the mean of
+        # the 1-worker runs just before and after it, and the median ratio is quoted
+        order = [1, 2, 1] if args.quick else [1, 2, 1, 2, 1]
+        runs: list[tuple[float, int, dict[str, float]]] = []
         print(f"\n{'grid run (cogiro8 straight)':34} {'poses':>9} {'wall':>8} {'compute':>8} "
               f"{'poses/s':>9} {'client':>8} {'worker':>8}")  # fmt: skip
-        for step, workers in grids:
-            r = run_grid(step, workers, tmp / f"s{step}w{workers}")
-            results[(step, workers)] = r
+        grids = [(0.087, w) for w in order] + ([(0.04, 2)] if args.big else [])
+        for k, (step, workers) in enumerate(grids):
+            r = run_grid(step, workers, tmp / f"run{k}")
+            runs.append((step, workers, r))
             print(f"{f'step {step} m, {workers} worker(s)':34} {r['poses']:9.3g} "
                   f"{r['wall']:7.1f}s {r['compute']:7.1f}s {r['poses'] / r['compute']:9.3g} "
                   f"{r['client_mb']:6.0f}MB {r['worker_mb']:6.0f}MB")  # fmt: skip
-        one, two = results[(0.087, 1)], results[(0.087, 2)]
-        speedup = one["wall"] / two["wall"]
-        print(f"speed-up 1 -> 2 workers (wall): {speedup:.2f}x (target >= 1.7)")
-        print(f"1e6 poses, 2 workers: {two['wall']:.1f} s wall (target <= 25 s)")
-        peak = max(max(r["client_mb"], r["worker_mb"]) for r in results.values())
+        ratios, compute_ratios = [], []
+        for k in range(1, len(order), 2):
+            before, two, after = runs[k - 1][2], runs[k][2], runs[k + 1][2]
+            ratios.append(0.5 * (before["wall"] + after["wall"]) / two["wall"])
+            compute_ratios.append(0.5 * (before["compute"] + after["compute"]) / two["compute"])
+        speedup = statistics.median(ratios)
+        walls_two = [r["wall"] for step, w, r in runs if w == 2 and step == 0.087]
+        print(f"speed-up 1 -> 2 workers (wall): {speedup:.2f}x, median of "
+              f"{', '.join(f'{x:.2f}' for x in ratios)} (target >= 1.7); in the run "
+              f"(cluster, tasks, store): {statistics.median(compute_ratios):.2f}x")  # fmt: skip
+        two_wall = statistics.median(walls_two)
+        print(f"1e6 poses, 2 workers: {two_wall:.1f} s wall, median (target <= 25 s)")
+        peak = max(max(r["client_mb"], r["worker_mb"]) for _, _, r in runs)
         print(f"peak RSS of any process: {peak:.0f} MB (target <= 1000 MB)")
-        met += (speedup >= 1.7) + (two["wall"] <= 25) + (peak <= 1000)
+        met += (speedup >= 1.7) + (two_wall <= 25) + (peak <= 1000)
         total += 3
         print("note: the machine is shared; compare the per-pose column of the table with "
               "the grid rate to see contention")  # fmt: skip

@@ -55,8 +55,8 @@ TASK_BYTES_PER_POSE = 2_000
 MAX_POSES = 10**10
 #: Seconds to wait for a scheduler given with ``--scheduler``.
 CONNECT_TIMEOUT = 5.0
-#: glibc mmap threshold of the embedded cluster's workers [bytes] (see ``_client``).
-MMAP_THRESHOLD = 64 * 2**20
+#: glibc mmap and trim thresholds of the embedded cluster's workers [bytes] (see ``_client``).
+HEAP_THRESHOLD = 64 * 2**20
 #: z levels drawn as slice plots (bottom, middle, top) [-].
 SLICES = 3
 #: Most points of a meshcat cloud; a larger grid is drawn every k-th pose [-].
@@ -302,10 +302,16 @@ def _client(scheduler: str | None, workers: int) -> Any:
             ) from None
     import dask
 
-    # the nanny's MALLOC_TRIM_THRESHOLD_ (returning freed memory to the OS at once) makes
-    # every large numpy temporary a fresh mmap: 35 % slower here; a fixed mmap threshold
-    # keeps them on the heap (peak memory per worker unchanged: one chunk's arrays)
-    environ = {"MALLOC_MMAP_THRESHOLD_": str(MMAP_THRESHOLD)}
+    # glibc's heap in the workers: with the nanny's MALLOC_TRIM_THRESHOLD_ (64 KiB) every
+    # freed numpy temporary goes back to the OS and the next one page-faults in again, and a
+    # fixed mmap threshold alone leaves glibc's 128 KiB trim: 5.4 s of a 24 s 1-worker run
+    # was kernel time. Both at 64 MiB keep one chunk's arrays on the heap (0.3 s; the
+    # memory a worker holds is one chunk's, as before); BLAS threads as dask sets them.
+    environ = dict(dask.config.get("distributed.nanny.pre-spawn-environ"))
+    environ |= {
+        "MALLOC_MMAP_THRESHOLD_": str(HEAP_THRESHOLD),
+        "MALLOC_TRIM_THRESHOLD_": str(HEAP_THRESHOLD),
+    }
     with dask.config.set({"distributed.nanny.pre-spawn-environ": environ}):
         cluster = LocalCluster(
             n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
@@ -375,14 +381,19 @@ def run_workspace(
                 if on_chunk is not None:
                     on_chunk(index)
         finally:
-            cluster = getattr(client, "cluster", None)
-            client.close()
-            if scheduler is None and cluster is not None:
-                cluster.close()
+            _close(client, scheduler)
             if tty:
                 print(file=sys.stderr)
     seconds = time.perf_counter() - start_time
     return RunStats(total, computed, poses / seconds if seconds > 0 else 0.0, seconds)
+
+
+def _close(client: Any, scheduler: str | None) -> None:
+    """Close the client, and the embedded cluster (not a cluster given with --scheduler)."""
+    cluster = getattr(client, "cluster", None)
+    client.close()
+    if scheduler is None and cluster is not None:
+        cluster.close()
 
 
 def _results(

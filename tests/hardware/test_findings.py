@@ -38,7 +38,6 @@ from cablekit.hardware import (
     TensionLoop,
     c610,
 )
-from cablekit.hardware.loop import LOG_COLUMNS
 
 K_CABLE = 2.8e4 / (0.5 + 0.040)  # arm8 m1_c0 at q = 0 [N/m]
 DT = 1e-3
@@ -467,27 +466,3 @@ def test_a_flush_hands_every_row_to_the_os_at_once(tmp_path: Path) -> None:
         assert len(path.read_text().splitlines()) == 501
     with pytest.raises(HardwareError, match="max_delay = 0 s; valid: finite and > 0"):
         CsvLog(tmp_path / "c.csv", ("x",), max_delay=0)
-
-
-def test_loop_log_columns_parse_after_kill(tmp_path: Path) -> None:
-    log = tmp_path / "loop.csv"
-    script = textwrap.dedent(
-        f"""
-        import os
-        from cablekit.hardware import CableRig, TensionInput, TensionLoop
-        from cablekit.control import Admittance
-        with CableRig({K_CABLE!r}, slack={-4.0 / K_CABLE!r}) as rig:
-            loop = TensionLoop(rig.motors, rig.sensor, Admittance(32.4, 2593.0, 0.0, 1e-3),
-                               log={str(log)!r}, flush_every=64)
-            for k in range(300):
-                rig.tick(1e-3)
-                loop.update(TensionInput(5.0))
-            os.kill(os.getpid(), 9)
-        """
-    )
-    done = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, timeout=60)
-    assert done.returncode == -signal.SIGKILL
-    with log.open(newline="") as fh:
-        rows = list(csv.DictReader(fh))
-    assert len(rows) == 256 and list(rows[0]) == list(LOG_COLUMNS)
-    assert all(math.isfinite(float(r["travel"])) for r in rows)

@@ -2,6 +2,7 @@
 
 import csv
 import math
+import signal
 import subprocess
 import sys
 import textwrap
@@ -193,11 +194,18 @@ def test_exception_in_the_caller_zeroes_and_flushes(rig: CableRig, tmp_path: Pat
     assert rig.emulator.motors[1].current == 0.0
 
 
-def test_killed_process_keeps_every_finished_block(tmp_path: Path) -> None:
+@pytest.mark.parametrize(
+    ("ending", "returncode"),
+    [("os._exit(3)", 3), ("os.kill(os.getpid(), signal.SIGKILL)", -signal.SIGKILL)],
+    ids=["exit-without-cleanup", "kill-9"],
+)
+def test_killed_process_keeps_every_finished_block(
+    tmp_path: Path, ending: str, returncode: int
+) -> None:
     log = tmp_path / "killed.csv"
     script = textwrap.dedent(
         f"""
-        import os
+        import os, signal
         from cablekit.hardware import CableRig, TensionInput, TensionLoop
         from cablekit.control import Admittance
         with CableRig({K_CABLE!r}, slack={-4.0 / K_CABLE!r}) as rig:
@@ -206,13 +214,15 @@ def test_killed_process_keeps_every_finished_block(tmp_path: Path) -> None:
             for k in range(300):
                 rig.tick(1e-3)
                 loop.update(TensionInput(5.0))
-            os._exit(3)  # no cleanup at all: the unfinished block is lost
+            {ending}  # no cleanup at all: the unfinished block is lost
         """
     )
     done = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, timeout=60)
-    assert done.returncode == 3
+    assert done.returncode == returncode
     rows = _rows(log)
     assert len(rows) == 256  # 4 full blocks of 64; the last 44 rows were in the buffer
+    assert list(rows[0]) == list(LOG_COLUMNS)
+    assert all(math.isfinite(float(r["travel"])) for r in rows)  # every kept row parses
     assert float(rows[-1]["t"]) == pytest.approx(0.255)
 
 

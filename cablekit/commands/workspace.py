@@ -55,7 +55,7 @@ TASK_BYTES_PER_POSE = 2_000
 MAX_POSES = 10**10
 #: Seconds to wait for a scheduler given with ``--scheduler``.
 CONNECT_TIMEOUT = 5.0
-#: glibc mmap and trim thresholds of the embedded cluster's workers [bytes] (see ``_client``).
+#: glibc mmap and trim thresholds a Dask worker runs its tasks with [bytes] (see ``_keep_heap``).
 HEAP_THRESHOLD = 64 * 2**20
 #: z levels drawn as slice plots (bottom, middle, top) [-].
 SLICES = 3
@@ -169,6 +169,34 @@ def _robot(name: str) -> CableRobot:
     return load_robot_arg(name)
 
 
+@functools.cache
+def _keep_heap() -> bool:
+    """In a Dask worker process, once: glibc keeps freed memory up to :data:`HEAP_THRESHOLD`.
+
+    A chunk's numpy temporaries (tens of MB) are freed and allocated again
+    every few ms. With glibc's default trim threshold, or the 64 KiB the Dask
+    nanny sets, every free returned them to the OS and the next allocation
+    page-faulted them in again: a 1-worker 9.6e5-pose run spent 5.4 s of its
+    24 s in the kernel (0.3 s with both thresholds at 64 MiB; a worker holds
+    one chunk's memory either way). ``mallopt`` rather than the environment,
+    so the workers of a cluster given with ``--scheduler`` get it too.
+
+    Returns whether it was applied: False outside a Dask worker (a caller's
+    own process is left alone) or without glibc.
+    """
+    import ctypes
+
+    from distributed import get_worker
+
+    try:
+        get_worker()
+        mallopt = ctypes.CDLL(None).mallopt
+    except (ValueError, OSError, AttributeError):  # not in a worker; no glibc
+        return False
+    trim, mmap = -1, -3  # M_TRIM_THRESHOLD, M_MMAP_THRESHOLD (malloc.h)
+    return bool(mallopt(trim, HEAP_THRESHOLD)) and bool(mallopt(mmap, HEAP_THRESHOLD))
+
+
 def compute_chunk(
     robot_name: str,
     grid: Grid,
@@ -190,6 +218,7 @@ def compute_chunk(
     from cablekit.control import workspace
     from cablekit.control.interference import interference
 
+    _keep_heap()
     robot = _robot(robot_name)
     poses = grid.poses(start, stop)
     with threadpool_limits(limits=1):
@@ -300,22 +329,9 @@ def _client(scheduler: str | None, workers: int) -> Any:
                 f"({type(exc).__name__}: {exc}); valid: the address of a running scheduler, "
                 "tcp://HOST:PORT"
             ) from None
-    import dask
-
-    # glibc's heap in the workers: with the nanny's MALLOC_TRIM_THRESHOLD_ (64 KiB) every
-    # freed numpy temporary goes back to the OS and the next one page-faults in again, and a
-    # fixed mmap threshold alone leaves glibc's 128 KiB trim: 5.4 s of a 24 s 1-worker run
-    # was kernel time. Both at 64 MiB keep one chunk's arrays on the heap (0.3 s; the
-    # memory a worker holds is one chunk's, as before); BLAS threads as dask sets them.
-    environ = dict(dask.config.get("distributed.nanny.pre-spawn-environ"))
-    environ |= {
-        "MALLOC_MMAP_THRESHOLD_": str(HEAP_THRESHOLD),
-        "MALLOC_TRIM_THRESHOLD_": str(HEAP_THRESHOLD),
-    }
-    with dask.config.set({"distributed.nanny.pre-spawn-environ": environ}):
-        cluster = LocalCluster(
-            n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
-        )
+    cluster = LocalCluster(
+        n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
+    )
     return Client(cluster)
 
 

@@ -167,11 +167,19 @@ def test_a_real_scheduler_and_two_workers_through_scheduler(tmp_path):
         serial = workspace.evaluate(cablekit.load_robot("cogiro8"), poses)
         np.testing.assert_array_equal(store(out)["margin"][:], serial.margin)
         assert store(out).attrs["done_chunks"] == list(range(9))
+        with Client(address, timeout="20s") as client:  # the tasks set the workers' heap
+            applied = client.run(lambda: ws_cmd._keep_heap.cache_info().currsize)
+            assert sum(applied.values()) >= 1  # by a task, before anything here called it
+            assert list(client.run(ws_cmd._keep_heap).values()) == [True, True]
     finally:
         for proc in reversed(procs):
             proc.terminate()
         for proc in procs:
             proc.wait(timeout=10)
+
+
+def test_the_heap_setting_leaves_a_process_that_is_not_a_worker_alone():
+    assert ws_cmd._keep_heap() is False
 
 
 # -- bad input: one line, exit 2 -----------------------------------------------------------

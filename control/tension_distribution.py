@@ -145,7 +145,8 @@ def _row_norms(x: FloatArray) -> FloatArray:
     The plain norm where it is representable (the same bits as
     ``np.linalg.norm``), else ``max|x| * ||x / max|x|||``.
     """
-    out = np.linalg.norm(x, axis=1)
+    with np.errstate(over="ignore"):  # an overflow is redone below
+        out = np.linalg.norm(x, axis=1)
     redo = ~np.isfinite(out) | ((out == 0.0) & (x != 0.0).any(axis=1))
     if redo.any():
         big = np.abs(x[redo]).max(axis=1)
@@ -497,46 +498,49 @@ class TensionDistributor:
         hands the sample to the general path (non-finite data, a singular
         system, no convergence, or OSQP needed).
         """
-        lo, hi = self.t_min, self.t_max
-        Wd = W if self._unit_weights else W * self._d_inv
-        _, lam, info = dposv(Wd @ W.T, w)
-        if info != 0:
-            return None
-        t = lam @ Wd
-        stage = "direct"
-        at_lo, at_hi = t < lo, t > hi
-        if at_lo.any() or at_hi.any():
-            stage = "active_set"
-            for _ in range(ACTIVE_SET_ITERATIONS):
-                fixed = np.where(at_lo, lo, 0.0) + np.where(at_hi, hi, 0.0)
-                free = ~(at_lo | at_hi)
-                Wd = W * np.where(free, self._d_inv, 0.0)
-                _, lam, info = dposv(Wd @ W.T, w - W @ fixed)
-                if info != 0:
+        # huge entries (|W| ~ 1e160) overflow W W^T: the NaN that follows makes this
+        # path hand the sample on (None); the general path equilibrates first
+        with np.errstate(over="ignore", invalid="ignore"):
+            lo, hi = self.t_min, self.t_max
+            Wd = W if self._unit_weights else W * self._d_inv
+            _, lam, info = dposv(Wd @ W.T, w)
+            if info != 0:
+                return None
+            t = lam @ Wd
+            stage = "direct"
+            at_lo, at_hi = t < lo, t > hi
+            if at_lo.any() or at_hi.any():
+                stage = "active_set"
+                for _ in range(ACTIVE_SET_ITERATIONS):
+                    fixed = np.where(at_lo, lo, 0.0) + np.where(at_hi, hi, 0.0)
+                    free = ~(at_lo | at_hi)
+                    Wd = W * np.where(free, self._d_inv, 0.0)
+                    _, lam, info = dposv(Wd @ W.T, w - W @ fixed)
+                    if info != 0:
+                        return None
+                    t = fixed + lam @ Wd
+                    wl = lam @ W
+                    tol = -1e-12 * np.maximum(1.0, np.abs(wl))
+                    viol_lo = free & (t < lo)
+                    viol_hi = free & (t > hi)
+                    bad_lo = at_lo & (self.weights * lo - wl < tol)
+                    bad_hi = at_hi & (wl - self.weights * hi < tol)
+                    if not (viol_lo.any() or viol_hi.any() or bad_lo.any() or bad_hi.any()):
+                        break
+                    at_lo = (at_lo & ~bad_lo) | viol_lo
+                    at_hi = (at_hi & ~bad_hi) | viol_hi
+                else:
                     return None
-                t = fixed + lam @ Wd
-                wl = lam @ W
-                tol = -1e-12 * np.maximum(1.0, np.abs(wl))
-                viol_lo = free & (t < lo)
-                viol_hi = free & (t > hi)
-                bad_lo = at_lo & (self.weights * lo - wl < tol)
-                bad_hi = at_hi & (wl - self.weights * hi < tol)
-                if not (viol_lo.any() or viol_hi.any() or bad_lo.any() or bad_hi.any()):
-                    break
-                at_lo = (at_lo & ~bad_lo) | viol_lo
-                at_hi = (at_hi & ~bad_hi) | viol_hi
-            else:
+                if (t < self._lo_tol).any() or (t > self._hi_tol).any():
+                    return None
+            r = W @ t - w
+            ww = float(w @ w)
+            residual = math.sqrt(float(r @ r) / ww) if ww > 0 else math.sqrt(float(r @ r))
+            if not residual <= RESIDUAL_TOL:
                 return None
-            if (t < self._lo_tol).any() or (t > self._hi_tol).any():
-                return None
-        r = W @ t - w
-        ww = float(w @ w)
-        residual = math.sqrt(float(r @ r) / ww) if ww > 0 else math.sqrt(float(r @ r))
-        if not residual <= RESIDUAL_TOL:
-            return None
-        self.stats = {"direct": 0, "active_set": 0, "osqp": 0}
-        self.stats[stage] = 1
-        return TensionResult(t[None], np.ones(1, dtype=bool), np.array([residual]), [""])
+            self.stats = {"direct": 0, "active_set": 0, "osqp": 0}
+            self.stats[stage] = 1
+            return TensionResult(t[None], np.ones(1, dtype=bool), np.array([residual]), [""])
 
     def _solve_batch(
         self,
@@ -630,10 +634,8 @@ class TensionDistributor:
             )
             lam[singular] = np.einsum("nkj,nj->nk", pinv, rhs_singular)
             t[singular] = fixed[singular] + np.einsum("nkm,nk->nm", Wd[singular], lam[singular])
-            err = np.linalg.norm(
-                np.einsum("nkm,nm->nk", Ws[singular], t[singular]) - ws[singular], axis=1
-            )
-            size = np.maximum(np.linalg.norm(ws[singular], axis=1), 1.0)
+            err = _row_norms(np.einsum("nkm,nm->nk", Ws[singular], t[singular]) - ws[singular])
+            size = np.maximum(_row_norms(ws[singular]), 1.0)  # an overflow made this check vacuous
             ok[singular] = err <= RESIDUAL_TOL * size
         ok &= np.isfinite(t).all(axis=1)
         t[~ok] = np.nan
@@ -718,10 +720,10 @@ class TensionDistributor:
             return None, f"SVD of the wrench matrix failed ({exc})"
         rank = int((sv > sv[0] / MAX_CONDITION).sum()) if sv.size and sv[0] > 0 else 0
         t0 = root * (vt[:rank].T @ ((u[:, :rank].T @ w) / sv[:rank]))
-        scale = max(float(np.linalg.norm(w)), 1.0)
+        scale = max(float(_row_norms(w[None])[0]), 1.0)
         if rank == m:
             return None, "no null space"
-        if not np.linalg.norm(W @ t0 - w) <= RESIDUAL_TOL * scale:
+        if not _row_norms((W @ t0 - w)[None])[0] <= RESIDUAL_TOL * scale:
             return None, "inconsistent wrench"
         A = vt[rank:].T * root[:, None]  # (m, m - rank)
         size = np.abs(A).max(axis=1)

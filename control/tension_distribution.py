@@ -535,6 +535,8 @@ class TensionDistributor:
                     return None
             r = W @ t - w
             ww = float(w @ w)
+            if not math.isfinite(ww):  # |w| > 1e154: r / |w| needs the general path's norms
+                return None
             residual = math.sqrt(float(r @ r) / ww) if ww > 0 else math.sqrt(float(r @ r))
             if not residual <= RESIDUAL_TOL:
                 return None

@@ -87,6 +87,19 @@ def test_distributor_scaled_wrench_matrix(scale, batched):
     assert res.residual[0] <= 1e-9
 
 
+def test_distributor_residual_of_a_wrench_whose_square_overflows():
+    # was: |w|^2 overflowed to inf in the one-sample path and the residual read 0.0
+    rng = np.random.default_rng(0)
+    W = rng.normal(size=(6, 8))
+    w = W @ rng.uniform(10.0, 90.0, 8) * 1e154 / 60  # |w| ~ 1e155: w @ w = inf
+    res = TensionDistributor(8, 0.0, 1e160).solve(W, w)
+    scaled = (W @ res.tensions[0] - w) / 1e154, w / 1e154
+    expected = np.linalg.norm(scaled[0]) / np.linalg.norm(scaled[1])
+    assert res.feasible[0] and 0.0 < expected <= 1e-12
+    # a residual at rounding level, as computed independently (not a vacuous 0.0)
+    assert expected / 4 <= res.residual[0] <= 4 * expected
+
+
 def test_distributor_huge_wrench_is_infeasible_with_a_finite_residual():
     rng = np.random.default_rng(0)
     W = rng.normal(size=(6, 8))

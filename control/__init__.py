@@ -79,14 +79,21 @@ _MODULES = {
 
 
 def __getattr__(name: str) -> object:
-    """Import the submodule that defines ``name`` (one of :data:`__all__`)."""
+    """Import the submodule that defines ``name`` (one of :data:`__all__`), or is ``name``.
+
+    ``cablekit.control.simulation`` after a bare ``import cablekit.control``
+    still reads as the submodule, as it did when the package imported them all.
+    """
+    if name in _MODULES:
+        value = getattr(_importlib.import_module(_MODULES[name]), name)
+        globals()[name] = value
+        return value
     try:
-        module = _MODULES[name]
-    except KeyError:
+        return _importlib.import_module(f"{__name__}.{name}")
+    except ModuleNotFoundError as exc:
+        if exc.name != f"{__name__}.{name}":
+            raise  # the submodule exists and failed to import one of its own
         raise AttributeError(f"module {__name__!r} has no attribute {name!r}") from None
-    value = getattr(_importlib.import_module(module), name)
-    globals()[name] = value
-    return value
 
 
 def __dir__() -> list[str]:

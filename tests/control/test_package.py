@@ -44,6 +44,16 @@ def test_names_are_the_objects_after_their_submodules_were_imported(tmp_path: Pa
     assert run(code, tmp_path) == "[]"
 
 
+def test_submodules_read_as_attributes_after_a_bare_import(tmp_path: Path) -> None:
+    code = (
+        "import types, cablekit.control as c; "
+        "print(all(isinstance(getattr(c, m), types.ModuleType) for m in "
+        "('simulation', 'arm_control', 'statics', 'admittance', 'stiffness_planning', "
+        "'workspace', 'interference')))"
+    )
+    assert run(code, tmp_path) == "True"
+
+
 @pytest.mark.parametrize("name", cablekit.control.__all__)
 def test_every_public_name_is_defined_in_its_module(name: str) -> None:
     value = getattr(cablekit.control, name)

@@ -191,7 +191,7 @@ def _keep_heap() -> bool:
     try:
         get_worker()
         mallopt = ctypes.CDLL(None).mallopt
-    except (ValueError, OSError, AttributeError):  # not in a worker; no glibc
+    except (ValueError, OSError, AttributeError, TypeError):  # not a worker; no glibc
         return False
     trim, mmap = -1, -3  # M_TRIM_THRESHOLD, M_MMAP_THRESHOLD (malloc.h)
     return bool(mallopt(trim, HEAP_THRESHOLD)) and bool(mallopt(mmap, HEAP_THRESHOLD))

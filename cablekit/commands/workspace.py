@@ -57,6 +57,19 @@ MAX_POSES = 10**10
 CONNECT_TIMEOUT = 5.0
 #: glibc mmap and trim thresholds a Dask worker runs its tasks with [bytes] (see ``_keep_heap``).
 HEAP_THRESHOLD = 64 * 2**20
+#: Poses read from the store per call when summarising (a multiple of the chunk) [-].
+READ_BLOCK = 2**20
+#: Dask settings of the embedded cluster, which has no dashboard to show what they
+#: measure: the event-loop watchdog ticks at 1 Hz instead of 50 Hz, memory is polled at
+#: 1 Hz instead of 10 Hz and the system monitor at 0.5 Hz instead of 2 Hz, and the
+#: workers' 100 Hz stack profiler is off (an idle 2-worker cluster's client process:
+#: 26-32 -> 7-8 ms of CPU per second, which it would take from the workers' cores).
+QUIET_CLUSTER = {
+    "distributed.admin.tick.interval": "1s",
+    "distributed.worker.memory.monitor-interval": "1s",
+    "distributed.admin.system-monitor.interval": "2s",
+    "distributed.worker.profile.enabled": False,
+}
 #: z levels drawn as slice plots (bottom, middle, top) [-].
 SLICES = 3
 #: Most points of a meshcat cloud; a larger grid is drawn every k-th pose [-].
@@ -318,6 +331,7 @@ class RunStats(NamedTuple):
 
 
 def _client(scheduler: str | None, workers: int) -> Any:
+    import dask
     from distributed import Client, LocalCluster
 
     if scheduler is not None:
@@ -329,10 +343,11 @@ def _client(scheduler: str | None, workers: int) -> Any:
                 f"({type(exc).__name__}: {exc}); valid: the address of a running scheduler, "
                 "tcp://HOST:PORT"
             ) from None
-    cluster = LocalCluster(
-        n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
-    )
-    return Client(cluster)
+    with dask.config.set(QUIET_CLUSTER):  # read when the scheduler, nannies, workers start
+        cluster = LocalCluster(
+            n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
+        )
+        return Client(cluster)
 
 
 def _progress(done: int, total: int, computed: int, poses: int, start: float, tty: bool) -> None:
@@ -379,6 +394,7 @@ def run_workspace(
     tty = sys.stderr.isatty()
     computed = poses = 0
     if todo:
+        arrays = {name: group[name] for name in ("poses", "feasible", "margin")}  # opened once
         client = _client(scheduler, n_workers)
         try:
             for index, feasible, margin in _results(client, robot_name, grid, todo, chunk,
@@ -386,9 +402,9 @@ def run_workspace(
                                                     clearance):  # fmt: skip
                 lo = index * chunk
                 hi = lo + len(margin)
-                group["poses"][lo:hi] = grid.poses(lo, hi)
-                group["feasible"][lo:hi] = feasible
-                group["margin"][lo:hi] = margin
+                arrays["poses"][lo:hi] = grid.poses(lo, hi)
+                arrays["feasible"][lo:hi] = feasible
+                arrays["margin"][lo:hi] = margin
                 done.add(index)
                 group.attrs["done_chunks"] = sorted(done)  # after the data: a chunk is whole
                 computed += 1
@@ -463,16 +479,23 @@ def _results(
 
 
 def summarize(group: Any, grid: Grid, step: float, stats: RunStats) -> dict[str, Any]:
-    """Fraction feasible, volume [m^3], margin statistics, read back chunk by chunk."""
+    """Fraction feasible, volume [m^3], margin statistics, read back a block of chunks at a time.
+
+    A block is the largest multiple of the chunk size up to :data:`READ_BLOCK`
+    poses (at least one chunk): the memory stays bounded, and zarr decodes a
+    block's chunks in one call (3x faster than chunk by chunk for 9.6e5 poses).
+    """
     import numpy as np
 
     chunk = group.attrs["spec"]["chunk"]
+    block = chunk * max(1, READ_BLOCK // chunk)
+    feasible_array, margin_array = group["feasible"], group["margin"]
     count = feasible = computed = 0
     total = total_feasible = 0.0
     lo, hi = math.inf, -math.inf
-    for start in range(0, grid.size, chunk):
-        f = np.asarray(group["feasible"][start : start + chunk])
-        m = np.asarray(group["margin"][start : start + chunk])
+    for start in range(0, grid.size, block):
+        f = np.asarray(feasible_array[start : start + block])
+        m = np.asarray(margin_array[start : start + block])
         count += len(f)
         feasible += int(f.sum())
         ok = np.isfinite(m)

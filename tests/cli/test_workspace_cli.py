@@ -34,7 +34,7 @@ def run_cli(out, *extra):
     return main([*args, "--workers", "1", *extra])
 
 
-def test_a_run_equals_the_serial_evaluation_whatever_the_chunk_size(tmp_path, capsys):
+def test_a_run_equals_the_serial_evaluation_whatever_the_chunk_size(tmp_path, capsys, monkeypatch):
     assert run_cli(tmp_path / "a", "--chunk", "128") == 0
     assert run_cli(tmp_path / "b", "--chunk", "1000") == 0
     a, b = store(tmp_path / "a"), store(tmp_path / "b")
@@ -53,6 +53,14 @@ def test_a_run_equals_the_serial_evaluation_whatever_the_chunk_size(tmp_path, ca
     assert summary["volume_m3"] == pytest.approx(serial.feasible.sum() * 1.0)
     assert summary["margin_N"]["min"] == pytest.approx(np.nanmin(serial.margin))
     assert 0 < summary["fraction_feasible"] < 1
+    # read back in blocks of 2 chunks (256 poses, the last one partial): the same summary
+    monkeypatch.setattr(ws_cmd, "READ_BLOCK", 300)
+    grid = ws_cmd.plan_grid(cablekit.load_robot("cogiro8"), [float(v) for v in BOX], 1.0, None)
+    stats = ws_cmd.RunStats(summary["chunks"], summary["chunks_computed_this_run"],
+                            summary["poses_per_second"], summary["seconds"])  # fmt: skip
+    blocks = ws_cmd.summarize(a, grid, 1.0, stats)
+    assert blocks.pop("margin_N") == pytest.approx(summary.pop("margin_N"), rel=1e-12)
+    assert blocks == summary
     assert sorted(p.name for p in (tmp_path / "a").glob("workspace_z*.png")) == [
         "workspace_z0.png", "workspace_z2.png", "workspace_z4.png",
     ]  # fmt: skip
@@ -176,6 +184,20 @@ def test_a_real_scheduler_and_two_workers_through_scheduler(tmp_path):
             proc.terminate()
         for proc in procs:
             proc.wait(timeout=10)
+
+
+def test_the_embedded_cluster_runs_quiet_and_leaves_the_callers_settings_alone():
+    import dask
+
+    before = {key: dask.config.get(key) for key in ws_cmd.QUIET_CLUSTER}
+    assert before != ws_cmd.QUIET_CLUSTER  # Dask's defaults differ: the test can fail
+    client = ws_cmd._client(None, 1)
+    try:
+        settings = client.run(lambda: {key: dask.config.get(key) for key in ws_cmd.QUIET_CLUSTER})
+    finally:
+        ws_cmd._close(client, None)
+    assert list(settings.values()) == [ws_cmd.QUIET_CLUSTER]
+    assert {key: dask.config.get(key) for key in ws_cmd.QUIET_CLUSTER} == before
 
 
 def test_the_heap_setting_leaves_a_process_that_is_not_a_worker_alone():

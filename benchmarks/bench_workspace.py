@@ -11,7 +11,8 @@ Workloads (issue 14 targets, 2 cores, medians after a warm-up):
    Accuracy: the largest difference relative to t_max.
 3. Scale: ``cablekit workspace cogiro8`` straight, a 962 780-pose position
    grid (step 0.087 m), embedded LocalCluster with 1 and with 2 workers,
-   each in a subprocess, alternating 1, 2, 1 (``--quick``) or 1, 2, 1, 2, 1:
+   each in a subprocess, alternating 1, 2, 1 (``--quick``) or 1, 2, 1, 2, 1, 2, 1
+   (``--pairs N``: N 2-worker runs):
    wall time, speed-up (each 2-worker run against the mean of the 1-worker
    runs around it, median), peak RSS of every process of the run (sampled
    with psutil every 0.1 s). ``--big`` adds the
@@ -20,7 +21,7 @@ Workloads (issue 14 targets, 2 cores, medians after a warm-up):
 The script always exits 0 (benchmarks report, they do not fail CI); the
 last line counts the targets met.
 
-Run: ``python benchmarks/bench_workspace.py [--quick] [--big]``.
+Run: ``python benchmarks/bench_workspace.py [--quick] [--big] [--pairs N]``.
 """
 
 from __future__ import annotations
@@ -177,6 +178,10 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="1000 LP poses, 50 hull poses")
     parser.add_argument("--big", action="store_true", help="also the 1e7-pose grid")
+    parser.add_argument(
+        "--pairs", type=int, metavar="N",
+        help="2-worker runs, each between two 1-worker runs (default 3; 1 with --quick)",
+    )  # fmt: skip
     args = parser.parse_args()
     rows = bench_verdicts(1000 if args.quick else 10_000)
     rows.append(bench_margin(50 if args.quick else 200))
@@ -190,7 +195,8 @@ def main() -> int:
         # 1 and 2 workers alternate (1, 2, 1, ...): this machine's speed drifts by
         # 10-30 % over minutes, so each 2-worker run is compared with the mean of
         # the 1-worker runs just before and after it, and the median ratio is quoted
-        order = [1, 2, 1] if args.quick else [1, 2, 1, 2, 1]
+        pairs = args.pairs or (1 if args.quick else 3)
+        order = [1, 2] * pairs + [1]
         runs: list[tuple[float, int, dict[str, float]]] = []
         print(f"\n{'grid run (cogiro8 straight)':34} {'poses':>9} {'wall':>8} {'compute':>8} "
               f"{'poses/s':>9} {'client':>8} {'worker':>8}")  # fmt: skip

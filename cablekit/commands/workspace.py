@@ -478,6 +478,12 @@ def _results(
 # -- outputs ------------------------------------------------------------------------------
 
 
+def _read_block(group: Any) -> int:
+    """Poses per read of the store: the largest multiple of its chunk up to :data:`READ_BLOCK`."""
+    chunk = int(group.attrs["spec"]["chunk"])
+    return chunk * max(1, READ_BLOCK // chunk)
+
+
 def summarize(group: Any, grid: Grid, step: float, stats: RunStats) -> dict[str, Any]:
     """Fraction feasible, volume [m^3], margin statistics, read back a block of chunks at a time.
 
@@ -487,8 +493,7 @@ def summarize(group: Any, grid: Grid, step: float, stats: RunStats) -> dict[str,
     """
     import numpy as np
 
-    chunk = group.attrs["spec"]["chunk"]
-    block = chunk * max(1, READ_BLOCK // chunk)
+    block = _read_block(group)
     feasible_array, margin_array = group["feasible"], group["margin"]
     count = feasible = computed = 0
     total = total_feasible = 0.0
@@ -654,13 +659,14 @@ def cloud_from_store(group: Any, grid: Grid, robot: CableRobot, path: Path) -> t
     import numpy as np
 
     stride = max(1, math.ceil(grid.size / MAX_CLOUD_POINTS))
-    chunk = group.attrs["spec"]["chunk"]
+    block = _read_block(group)
+    poses_array, margin_array = group["poses"], group["margin"]
     points, margins = [], []
-    for start in range(0, grid.size, chunk):
-        first = (-start) % stride  # the next multiple of the stride in this chunk
-        rows = slice(start + first, min(start + chunk, grid.size), stride)
-        points.append(np.asarray(group["poses"][rows])[:, list(grid.columns)])
-        margins.append(np.asarray(group["margin"][rows]))
+    for start in range(0, grid.size, block):
+        first = (-start) % stride  # the next multiple of the stride in this block
+        rows = slice(start + first, min(start + block, grid.size), stride)
+        points.append(np.asarray(poses_array[rows])[:, list(grid.columns)])
+        margins.append(np.asarray(margin_array[rows]))
     pts, margin = np.vstack(points), np.concatenate(margins)
     spec = group.attrs["spec"]
     note = (

@@ -283,6 +283,7 @@ def test_cloud_writes_one_point_per_pose(tmp_path, capsys):
 
 def test_cloud_subsamples_a_large_grid_and_says_so(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(ws_cmd, "MAX_CLOUD_POINTS", 100)
+    monkeypatch.setattr(ws_cmd, "READ_BLOCK", 300)  # read 256 poses at a time: 256 % 9 != 0
     assert run_cli(tmp_path, "--chunk", "128", "--cloud") == 0
     poses = np.asarray(store(tmp_path)["poses"][:])
     stride = 9  # ceil(825 / 100)

@@ -57,7 +57,7 @@ MAX_POSES = 10**10
 CONNECT_TIMEOUT = 5.0
 #: glibc mmap and trim thresholds a Dask worker runs its tasks with [bytes] (see ``_keep_heap``).
 HEAP_THRESHOLD = 64 * 2**20
-#: Poses read from the store per call when summarising (a multiple of the chunk) [-].
+#: Most poses the summary and the cloud read from the store per call (see ``_read_block``) [-].
 READ_BLOCK = 2**20
 #: Dask settings of the embedded cluster, which has no dashboard to show what they
 #: measure: the event-loop watchdog ticks at 1 Hz instead of 50 Hz, memory is polled at

@@ -80,6 +80,7 @@ __all__ = [
 
 FloatArray = NDArray[np.float64]
 _Num = TypeVar("_Num", float, FloatArray)
+_T = TypeVar("_T")
 BoolArray = NDArray[np.bool_]
 
 #: lambda = w c / (2 p) above which a cable is slack (exponentially long) [-].
@@ -1407,25 +1408,24 @@ class _CatenaryAt(CablesAt):
         small = not model.elastic and d.ndim == 2 and len(d) <= SMALL
         self._floats = _float_cables(d, model.unit_weight) if small else None
 
+    def _float_path(
+        self, kernel: Callable[[list[_FloatCable], list[float]], _T | None], parameter: ArrayLike
+    ) -> _T | None:
+        """``kernel(floats, p)`` where the float path applies, else None (the array path)."""
+        if self._floats is None:
+            return None
+        p = np.asarray(parameter, dtype=float)
+        return kernel(self._floats, p.tolist()) if p.shape == self._shape else None
+
     def state(self, parameter: ArrayLike) -> CableState:
         """``model.state(anchor, attach, parameter)``."""
-        if self._floats is not None:
-            p = np.asarray(parameter, dtype=float)
-            if p.shape == self._shape:
-                one = _float_state(self._floats, p.tolist())
-                if one is not None:
-                    return one
-        return self._catenary.state(self.anchor, self.attach, parameter)
+        one = self._float_path(_float_state, parameter)
+        return one if one is not None else self._catenary.state(self.anchor, self.attach, parameter)
 
     def ends(self, parameter: ArrayLike) -> CableEnds:
         """``state(parameter)`` without its derivatives."""
-        if self._floats is not None:
-            p = np.asarray(parameter, dtype=float)
-            if p.shape == self._shape:
-                one = _float_ends(self._floats, p.tolist())
-                if one is not None:
-                    return one
-        return super().ends(parameter)
+        one = self._float_path(_float_ends, parameter)
+        return one if one is not None else super().ends(parameter)
 
     def weight_share(self) -> FloatArray:
         """``model.weight_share(anchor, attach)`` [N]."""

@@ -16,7 +16,13 @@ Workloads (issue 14 targets, 2 cores, medians after a warm-up):
    wall time, speed-up (each 2-worker run against the mean of the 1-worker
    runs around it, median), peak RSS of every process of the run (sampled
    with psutil every 0.1 s). ``--big`` adds the
-   9.96e6-pose grid (step 0.04 m) with 2 workers.
+   9.96e6-pose grid (step 0.04 m) with 2 workers and then 1 (its speed-up, one pair).
+4. The fixed cost of a run: the same command on an 825-pose grid (step 1 m,
+   one chunk), 1 and 2 workers alternating, 3 runs each (median). It is what
+   does not grow with the grid: the start of the command and of the cluster,
+   the workers' imports, the close, the summary, the plots, the exit.
+   Subtracted from the grid runs it gives the speed-up of the rest, and the
+   speed-up the grid run would have if the rest scaled perfectly.
 
 The script always exits 0 (benchmarks report, they do not fail CI); the
 last line counts the targets met.
@@ -46,6 +52,8 @@ from cablekit.control import workspace
 from cablekit.control.workspace import WrenchSet
 
 HERE = Path(__file__).resolve().parent
+#: Grid step of the fixed-cost run: 825 poses of the same box, one chunk [m].
+FIXED_STEP = 1.0
 CABLEKIT = Path(sys.executable).parent / "cablekit"
 REGIONS = {
     "cogiro8": ((-7.0, -5.0, 0.5), (7.0, 5.0, 5.0), 0.2),
@@ -174,6 +182,22 @@ def run_grid(step: float, workers: int, out: Path) -> dict[str, float]:
     }
 
 
+def fixed_cost(runs: list[tuple[float, int, dict[str, float]]], tmp: Path) -> None:
+    """Workload 4: the wall time of a one-chunk grid per worker count, and what it explains."""
+    tiny: dict[int, list[float]] = {1: [], 2: []}
+    for k, w in enumerate([1, 2] * 3):
+        tiny[w].append(run_grid(FIXED_STEP, w, tmp / f"fixed{k}")["wall"])
+    fixed = {w: statistics.median(tiny[w]) for w in (1, 2)}
+    wall = {w: statistics.median(r["wall"] for s, n, r in runs if n == w and s == 0.087)
+            for w in (1, 2)}  # fmt: skip
+    rest = {w: wall[w] - fixed[w] for w in (1, 2)}
+    ceiling = wall[1] / (fixed[2] + rest[1] / 2)
+    print(f"fixed cost of a run (one-chunk grid, median of 3): 1 worker {fixed[1]:.2f} s, "
+          f"2 workers {fixed[2]:.2f} s")  # fmt: skip
+    print(f"the rest of the 9.6e5-pose run: {rest[1]:.1f} s / {rest[2]:.1f} s = "
+          f"{rest[1] / rest[2]:.2f}x; were it 2.00x, the run would be {ceiling:.2f}x")  # fmt: skip
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="1000 LP poses, 50 hull poses")
@@ -200,7 +224,7 @@ def main() -> int:
         runs: list[tuple[float, int, dict[str, float]]] = []
         print(f"\n{'grid run (cogiro8 straight)':34} {'poses':>9} {'wall':>8} {'compute':>8} "
               f"{'poses/s':>9} {'client':>8} {'worker':>8}")  # fmt: skip
-        grids = [(0.087, w) for w in order] + ([(0.04, 2)] if args.big else [])
+        grids = [(0.087, w) for w in order] + ([(0.04, 2), (0.04, 1)] if args.big else [])
         for k, (step, workers) in enumerate(grids):
             r = run_grid(step, workers, tmp / f"run{k}")
             runs.append((step, workers, r))
@@ -219,6 +243,11 @@ def main() -> int:
               f"(cluster, tasks, store): {statistics.median(compute_ratios):.2f}x")  # fmt: skip
         two_wall = statistics.median(walls_two)
         print(f"1e6 poses, 2 workers: {two_wall:.1f} s wall, median (target <= 25 s)")
+        if args.big:
+            big = {w: r["wall"] for step, w, r in runs if step == 0.04}
+            print(f"9.96e6 poses: {big[1]:.1f} s / {big[2]:.1f} s, speed-up {big[1] / big[2]:.2f}x "
+                  "(one pair)")  # fmt: skip
+        fixed_cost(runs, tmp)
         peak = max(max(r["client_mb"], r["worker_mb"]) for _, _, r in runs)
         print(f"peak RSS of any process: {peak:.0f} MB (target <= 1000 MB)")
         met += (speedup >= 1.7) + (two_wall <= 25) + (peak <= 1000)

@@ -39,14 +39,23 @@ if TYPE_CHECKING:
 __all__ = [
     "Grid",
     "compute_chunk",
+    "default_chunk",
     "draw_slice",
     "register",
     "run_workspace",
     "write_cloud",
 ]
 
-#: Poses per task by default (~0.5 s of work for cogiro8 with straight cables).
-DEFAULT_CHUNK = 20_000
+#: Most poses per task by default (~0.7 s of work for cogiro8 with straight cables).
+#: The client spends ~16 ms per task (Dask's messages ~7, the store's four writes ~6):
+#: with 0.35 s tasks that was 4.6 % of a core per worker, taken from the workers on a
+#: laptop and enough to keep the client busy with ~20 workers on a cluster.
+DEFAULT_CHUNK = 40_000
+#: Fewest poses per task by default [-].
+MIN_DEFAULT_CHUNK = 5_000
+#: Fewest tasks a grid is split into by default, so that the last round of tasks,
+#: where some workers wait, is a small part of the run [-].
+DEFAULT_TASKS = 24
 #: Bytes of the store per pose and per nq (poses, float64) plus feasible and margin.
 STORE_BYTES_PER_POSE = 8 + 1
 #: Working memory of ``evaluate`` per pose of a chunk, measured for cogiro8 [bytes].
@@ -177,6 +186,16 @@ def plan_grid(robot: CableRobot, box: list[float], step: float, rpy: list[float]
 
 
 @functools.lru_cache(maxsize=4)
+def default_chunk(size: int) -> int:
+    """Poses per task without ``--chunk``: the grid in at least :data:`DEFAULT_TASKS` tasks.
+
+    At least :data:`MIN_DEFAULT_CHUNK` and at most :data:`DEFAULT_CHUNK` poses; it
+    depends on the grid alone, so a run resumed with another ``--workers`` finds
+    the same chunks.
+    """
+    return min(DEFAULT_CHUNK, max(MIN_DEFAULT_CHUNK, math.ceil(size / DEFAULT_TASKS)))
+
+
 def _robot(name: str) -> CableRobot:
     """The robot of a task, loaded once per worker process and name."""
     return load_robot_arg(name)
@@ -364,7 +383,7 @@ def run_workspace(
     grid: Grid,
     out: Path,
     *,
-    chunk: int = DEFAULT_CHUNK,
+    chunk: int | None = None,
     cable_model: str = "straight",
     condition: str = "feasible",
     scheduler: str | None = None,
@@ -374,8 +393,10 @@ def run_workspace(
 ) -> RunStats:
     """Compute the missing chunks of a grid into ``out/workspace.zarr`` (resumable).
 
-    ``on_chunk`` is called with each chunk's index once it is stored; with a
-    ``clearance`` [m], cable interference makes a pose infeasible (:func:`compute_chunk`).
+    ``chunk`` is the poses per task and per chunk of the store (default
+    :func:`default_chunk`). ``on_chunk`` is called with each chunk's index once it
+    is stored; with a ``clearance`` [m], cable interference makes a pose infeasible
+    (:func:`compute_chunk`).
 
     Raises:
         CablekitError: A grid that does not fit on disk or in memory, a store
@@ -383,6 +404,7 @@ def run_workspace(
     """
     robot = _robot(robot_name)
     n_workers = workers or os.cpu_count() or 1
+    chunk = chunk or default_chunk(grid.size)
     out.mkdir(parents=True, exist_ok=True)
     _estimate(grid, robot.nq, chunk, n_workers, out)
     spec = _spec(robot_name, grid, chunk, cable_model, condition, clearance)
@@ -696,9 +718,8 @@ def _run(args: argparse.Namespace) -> int:
     robot = _robot(args.robot)
     grid = plan_grid(robot, args.box, args.step, args.rpy)
     out = Path(args.out)
-    chunk = args.chunk or DEFAULT_CHUNK
     stats = run_workspace(
-        args.robot, grid, out, chunk=chunk, cable_model=args.cable_model,
+        args.robot, grid, out, chunk=args.chunk, cable_model=args.cable_model,
         condition=args.condition, scheduler=args.scheduler, workers=args.workers,
         clearance=args.clearance,
     )  # fmt: skip
@@ -769,8 +790,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--workers", type=int, metavar="N", help="local worker processes (default: cores)"
     )
     parser.add_argument(
-        "--chunk", type=int, metavar="N", help=f"poses per task (default {DEFAULT_CHUNK})"
-    )
+        "--chunk", type=int, metavar="N",
+        help=f"poses per task (default: the grid in at least {DEFAULT_TASKS} tasks of "
+        f"{MIN_DEFAULT_CHUNK}-{DEFAULT_CHUNK} poses)",
+    )  # fmt: skip
     parser.add_argument(
         "--cloud", action="store_true",
         help="also write DIR/workspace_cloud.html: a meshcat point cloud coloured by margin "

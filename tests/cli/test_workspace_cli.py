@@ -237,6 +237,24 @@ def test_a_grid_larger_than_the_free_disk_is_refused_with_the_estimate(tmp_path,
     assert not (tmp_path / "workspace.zarr").exists()
 
 
+@pytest.mark.parametrize(
+    ("size", "chunk"),
+    [(825, 5_000), (120_000, 5_000), (120_001, 5_001), (500_000, 20_834),
+     (962_780, 40_000), (10**7, 40_000)],
+)  # fmt: skip
+def test_the_default_chunk_is_the_grid_in_24_tasks_within_5000_to_40000_poses(size, chunk):
+    assert ws_cmd.default_chunk(size) == chunk
+
+
+def test_without_chunk_a_run_uses_the_default_and_resumes_with_other_workers(tmp_path, capsys):
+    args = ["workspace", "cogiro8", "--box", *BOX, "--step", STEP, "--out", str(tmp_path)]
+    assert main([*args, "--workers", "1"]) == 0
+    assert store(tmp_path).attrs["spec"]["chunk"] == ws_cmd.default_chunk(825) == 5_000
+    assert "computed 1 of 1 chunks" in capsys.readouterr().out
+    assert main([*args, "--workers", "2"]) == 0  # the default does not depend on --workers
+    assert "computed 0 of 1 chunks" in capsys.readouterr().out
+
+
 def test_a_chunk_larger_than_the_memory_is_refused(tmp_path, capsys):
     assert run_cli(tmp_path, "--chunk", str(10**12)) == 2
     assert "of memory" in capsys.readouterr().err

@@ -18,11 +18,12 @@ Workloads (issue 14 targets, 2 cores, medians after a warm-up):
    with psutil every 0.1 s). ``--big`` adds the
    9.96e6-pose grid (step 0.04 m) with 2 workers and then 1 (its speed-up, one pair).
 4. The fixed cost of a run: the same command on an 825-pose grid (step 1 m,
-   one chunk), 1 and 2 workers alternating, 3 runs each (median). It is what
-   does not grow with the grid: the start of the command and of the cluster,
-   the workers' imports, the close, the summary, the plots, the exit.
-   Subtracted from the grid runs it gives the speed-up of the rest, and the
-   speed-up the grid run would have if the rest scaled perfectly.
+   one chunk) right after each grid run of workload 3, with its workers (so
+   both see the machine at the same speed). It is what does not grow with the
+   grid: the start of the command and of the cluster, the workers' imports,
+   the close, the summary, the plots, the exit. Subtracted from the grid runs
+   it gives the speed-up of the rest, and the speed-up the grid runs would
+   have if the rest scaled perfectly.
 
 The script always exits 0 (benchmarks report, they do not fail CI); the
 last line counts the targets met.
@@ -182,20 +183,25 @@ def run_grid(step: float, workers: int, out: Path) -> dict[str, float]:
     }
 
 
-def fixed_cost(runs: list[tuple[float, int, dict[str, float]]], tmp: Path) -> None:
-    """Workload 4: the wall time of a one-chunk grid per worker count, and what it explains."""
-    tiny: dict[int, list[float]] = {1: [], 2: []}
-    for k, w in enumerate([1, 2] * 3):
-        tiny[w].append(run_grid(FIXED_STEP, w, tmp / f"fixed{k}")["wall"])
-    fixed = {w: statistics.median(tiny[w]) for w in (1, 2)}
-    wall = {w: statistics.median(r["wall"] for s, n, r in runs if n == w and s == 0.087)
-            for w in (1, 2)}  # fmt: skip
-    rest = {w: wall[w] - fixed[w] for w in (1, 2)}
-    ceiling = wall[1] / (fixed[2] + rest[1] / 2)
-    print(f"fixed cost of a run (one-chunk grid, median of 3): 1 worker {fixed[1]:.2f} s, "
-          f"2 workers {fixed[2]:.2f} s")  # fmt: skip
-    print(f"the rest of the 9.6e5-pose run: {rest[1]:.1f} s / {rest[2]:.1f} s = "
-          f"{rest[1] / rest[2]:.2f}x; were it 2.00x, the run would be {ceiling:.2f}x")  # fmt: skip
+def fixed_cost(runs: list[tuple[float, int, dict[str, float]]], tiny: list[float]) -> None:
+    """Workload 4: what a one-chunk grid costs, and the speed-up of the rest of the grid runs.
+
+    ``tiny[k]`` is the one-chunk run made right after ``runs[k]`` with its workers,
+    so both see the machine at the same speed.
+    """
+    fixed = {w: statistics.median(t for (_, n, _), t in zip(runs, tiny) if n == w)
+             for w in (1, 2)}  # fmt: skip
+    ratios, ceilings = [], []
+    for k in range(1, len(tiny), 2):  # as the speed-up: a 2-worker run and the runs around it
+        one = 0.5 * (runs[k - 1][2]["wall"] + runs[k + 1][2]["wall"])
+        one_fixed = 0.5 * (tiny[k - 1] + tiny[k + 1])
+        ratios.append((one - one_fixed) / (runs[k][2]["wall"] - tiny[k]))
+        ceilings.append(one / (tiny[k] + (one - one_fixed) / 2))
+    print(f"fixed cost of a run (a one-chunk grid after each run): 1 worker {fixed[1]:.2f} s, "
+          f"2 workers {fixed[2]:.2f} s (medians)")  # fmt: skip
+    print(f"the rest of the runs: speed-up {statistics.median(ratios):.2f}x, median of "
+          f"{', '.join(f'{x:.2f}' for x in ratios)}; were it 2.00x, the speed-up of the "
+          f"runs would be {statistics.median(ceilings):.2f}x")  # fmt: skip
 
 
 def main() -> int:
@@ -222,12 +228,15 @@ def main() -> int:
         pairs = args.pairs or (1 if args.quick else 3)
         order = [1, 2] * pairs + [1]
         runs: list[tuple[float, int, dict[str, float]]] = []
+        tiny: list[float] = []  # the one-chunk run after each 1e6-pose run (workload 4)
         print(f"\n{'grid run (cogiro8 straight)':34} {'poses':>9} {'wall':>8} {'compute':>8} "
               f"{'poses/s':>9} {'client':>8} {'worker':>8}")  # fmt: skip
         grids = [(0.087, w) for w in order] + ([(0.04, 2), (0.04, 1)] if args.big else [])
         for k, (step, workers) in enumerate(grids):
             r = run_grid(step, workers, tmp / f"run{k}")
             runs.append((step, workers, r))
+            if step == 0.087:
+                tiny.append(run_grid(FIXED_STEP, workers, tmp / f"fixed{k}")["wall"])
             print(f"{f'step {step} m, {workers} worker(s)':34} {r['poses']:9.3g} "
                   f"{r['wall']:7.1f}s {r['compute']:7.1f}s {r['poses'] / r['compute']:9.3g} "
                   f"{r['client_mb']:6.0f}MB {r['worker_mb']:6.0f}MB")  # fmt: skip
@@ -247,7 +256,7 @@ def main() -> int:
             big = {w: r["wall"] for step, w, r in runs if step == 0.04}
             print(f"9.96e6 poses: {big[1]:.1f} s / {big[2]:.1f} s, speed-up {big[1] / big[2]:.2f}x "
                   "(one pair)")  # fmt: skip
-        fixed_cost(runs, tmp)
+        fixed_cost(runs[: len(tiny)], tiny)
         peak = max(max(r["client_mb"], r["worker_mb"]) for _, _, r in runs)
         print(f"peak RSS of any process: {peak:.0f} MB (target <= 1000 MB)")
         met += (speedup >= 1.7) + (two_wall <= 25) + (peak <= 1000)

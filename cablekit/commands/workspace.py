@@ -185,7 +185,6 @@ def plan_grid(robot: CableRobot, box: list[float], step: float, rpy: list[float]
 # -- the task ------------------------------------------------------------------------
 
 
-@functools.lru_cache(maxsize=4)
 def default_chunk(size: int) -> int:
     """Poses per task without ``--chunk``: the grid in at least :data:`DEFAULT_TASKS` tasks.
 
@@ -196,6 +195,7 @@ def default_chunk(size: int) -> int:
     return min(DEFAULT_CHUNK, max(MIN_DEFAULT_CHUNK, math.ceil(size / DEFAULT_TASKS)))
 
 
+@functools.lru_cache(maxsize=4)
 def _robot(name: str) -> CableRobot:
     """The robot of a task, loaded once per worker process and name."""
     return load_robot_arg(name)

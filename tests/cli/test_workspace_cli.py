@@ -255,6 +255,10 @@ def test_without_chunk_a_run_uses_the_default_and_resumes_with_other_workers(tmp
     assert "computed 0 of 1 chunks" in capsys.readouterr().out
 
 
+def test_a_worker_loads_each_robot_once():
+    assert ws_cmd._robot("cogiro8") is ws_cmd._robot("cogiro8")  # not once per task
+
+
 def test_a_chunk_larger_than_the_memory_is_refused(tmp_path, capsys):
     assert run_cli(tmp_path, "--chunk", str(10**12)) == 2
     assert "of memory" in capsys.readouterr().err

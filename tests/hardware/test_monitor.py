@@ -83,7 +83,8 @@ class Served:
         from tornado.ioloop import IOLoop
 
         # the page is under test, not the sensors' timing on a shared machine: generous ages
-        self.rig = Rig.from_spec("arm8", rate_hz=RATE, sensor_timeout=0.1, sensor_age_margin=10)
+        # (x10, 160 ms, was once exceeded by 6 ms while Chromium took both cores; x60: 0.96 s)
+        self.rig = Rig.from_spec("arm8", rate_hz=RATE, sensor_timeout=0.1, sensor_age_margin=60)
         for poller in self.rig.pollers:
             poller.wait_ready(5.0)
         self.monitor = Monitor(self.rig, HoldTension(5.0), RATE, run_for=60.0)

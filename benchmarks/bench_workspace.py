@@ -183,6 +183,11 @@ def run_grid(step: float, workers: int, out: Path) -> dict[str, float]:
     }
 
 
+def around(values: list[float]) -> list[tuple[float, float]]:
+    """Each 2-worker run (odd index) with the mean of the 1-worker runs just before and after it."""
+    return [(0.5 * (values[k - 1] + values[k + 1]), values[k]) for k in range(1, len(values), 2)]
+
+
 def fixed_cost(runs: list[tuple[float, int, dict[str, float]]], tiny: list[float]) -> None:
     """Workload 4: what a one-chunk grid costs, and the speed-up of the rest of the grid runs.
 
@@ -191,12 +196,11 @@ def fixed_cost(runs: list[tuple[float, int, dict[str, float]]], tiny: list[float
     """
     fixed = {w: statistics.median(t for (_, n, _), t in zip(runs, tiny) if n == w)
              for w in (1, 2)}  # fmt: skip
+    walls = around([r["wall"] for _, _, r in runs])
     ratios, ceilings = [], []
-    for k in range(1, len(tiny), 2):  # as the speed-up: a 2-worker run and the runs around it
-        one = 0.5 * (runs[k - 1][2]["wall"] + runs[k + 1][2]["wall"])
-        one_fixed = 0.5 * (tiny[k - 1] + tiny[k + 1])
-        ratios.append((one - one_fixed) / (runs[k][2]["wall"] - tiny[k]))
-        ceilings.append(one / (tiny[k] + (one - one_fixed) / 2))
+    for (one, two), (one_fixed, two_fixed) in zip(walls, around(tiny)):
+        ratios.append((one - one_fixed) / (two - two_fixed))
+        ceilings.append(one / (two_fixed + (one - one_fixed) / 2))
     print(f"fixed cost of a run (a one-chunk grid after each run): 1 worker {fixed[1]:.2f} s, "
           f"2 workers {fixed[2]:.2f} s (medians)")  # fmt: skip
     print(f"the rest of the runs: speed-up {statistics.median(ratios):.2f}x, median of "
@@ -240,11 +244,9 @@ def main() -> int:
             print(f"{f'step {step} m, {workers} worker(s)':34} {r['poses']:9.3g} "
                   f"{r['wall']:7.1f}s {r['compute']:7.1f}s {r['poses'] / r['compute']:9.3g} "
                   f"{r['client_mb']:6.0f}MB {r['worker_mb']:6.0f}MB")  # fmt: skip
-        ratios, compute_ratios = [], []
-        for k in range(1, len(order), 2):
-            before, two, after = runs[k - 1][2], runs[k][2], runs[k + 1][2]
-            ratios.append(0.5 * (before["wall"] + after["wall"]) / two["wall"])
-            compute_ratios.append(0.5 * (before["compute"] + after["compute"]) / two["compute"])
+        grid_runs = [r for _, _, r in runs[: len(order)]]
+        ratios = [one / two for one, two in around([r["wall"] for r in grid_runs])]
+        compute_ratios = [one / two for one, two in around([r["compute"] for r in grid_runs])]
         speedup = statistics.median(ratios)
         walls_two = [r["wall"] for step, w, r in runs if w == 2 and step == 0.087]
         print(f"speed-up 1 -> 2 workers (wall): {speedup:.2f}x, median of "

@@ -9,10 +9,10 @@ Workloads (issue 14 targets, 2 cores, medians after a warm-up):
 2. The capacity margin of 200 cogiro8 poses against vertex enumeration of
    the zonotope (scipy ``ConvexHull`` of its 2^8 vertices in 6-D, per pose).
    Accuracy: the largest difference relative to t_max.
-3. Scale: ``cablekit workspace cogiro8`` straight, a 962 780-pose position
-   grid (step 0.087 m), embedded LocalCluster with 1 and with 2 workers,
-   each in a subprocess, alternating 1, 2, 1 (``--quick``) or 1, 2, 1, 2, 1, 2, 1
-   (``--pairs N``: N 2-worker runs):
+3. Scale: ``cablekit workspace cogiro8`` straight, a 1 010 763-pose position
+   grid (step 0.086 m: the 10^6 poses of the target), embedded LocalCluster with
+   1 and with 2 workers, each in a subprocess, alternating 1, 2, 1 (``--quick``)
+   or 1, 2, 1, 2, 1, 2, 1 (``--pairs N``: N 2-worker runs):
    wall time, speed-up (each 2-worker run against the mean of the 1-worker
    runs around it, median), peak RSS of every process of the run (sampled
    with psutil every 0.1 s). ``--big`` adds the
@@ -53,6 +53,8 @@ from cablekit.control import workspace
 from cablekit.control.workspace import WrenchSet
 
 HERE = Path(__file__).resolve().parent
+#: Grid step of the scale runs: 1 010 763 poses, the target's 10^6 (0.087 m: 962 780) [m].
+GRID_STEP = 0.086
 #: Grid step of the fixed-cost run: 825 poses of the same box, one chunk [m].
 FIXED_STEP = 1.0
 CABLEKIT = Path(sys.executable).parent / "cablekit"
@@ -235,11 +237,11 @@ def main() -> int:
         tiny: list[float] = []  # the one-chunk run after each 1e6-pose run (workload 4)
         print(f"\n{'grid run (cogiro8 straight)':34} {'poses':>9} {'wall':>8} {'compute':>8} "
               f"{'poses/s':>9} {'client':>8} {'worker':>8}")  # fmt: skip
-        grids = [(0.087, w) for w in order] + ([(0.04, 2), (0.04, 1)] if args.big else [])
+        grids = [(GRID_STEP, w) for w in order] + ([(0.04, 2), (0.04, 1)] if args.big else [])
         for k, (step, workers) in enumerate(grids):
             r = run_grid(step, workers, tmp / f"run{k}")
             runs.append((step, workers, r))
-            if step == 0.087:
+            if step == GRID_STEP:
                 tiny.append(run_grid(FIXED_STEP, workers, tmp / f"fixed{k}")["wall"])
             print(f"{f'step {step} m, {workers} worker(s)':34} {r['poses']:9.3g} "
                   f"{r['wall']:7.1f}s {r['compute']:7.1f}s {r['poses'] / r['compute']:9.3g} "
@@ -248,7 +250,7 @@ def main() -> int:
         ratios = [one / two for one, two in around([r["wall"] for r in grid_runs])]
         compute_ratios = [one / two for one, two in around([r["compute"] for r in grid_runs])]
         speedup = statistics.median(ratios)
-        walls_two = [r["wall"] for step, w, r in runs if w == 2 and step == 0.087]
+        walls_two = [r["wall"] for step, w, r in runs if w == 2 and step == GRID_STEP]
         print(f"speed-up 1 -> 2 workers (wall): {speedup:.2f}x, median of "
               f"{', '.join(f'{x:.2f}' for x in ratios)} (target >= 1.7); in the run "
               f"(cluster, tasks, store): {statistics.median(compute_ratios):.2f}x")  # fmt: skip

@@ -55,6 +55,8 @@ from cablekit.control.workspace import WrenchSet
 HERE = Path(__file__).resolve().parent
 #: Grid step of the scale runs: 1 010 763 poses, the target's 10^6 (0.087 m: 962 780) [m].
 GRID_STEP = 0.086
+#: Grid step of the ``--big`` runs: 9.96e6 poses [m].
+BIG_STEP = 0.04
 #: Grid step of the fixed-cost run: 825 poses of the same box, one chunk [m].
 FIXED_STEP = 1.0
 CABLEKIT = Path(sys.executable).parent / "cablekit"
@@ -237,7 +239,7 @@ def main() -> int:
         tiny: list[float] = []  # the one-chunk run after each 1e6-pose run (workload 4)
         print(f"\n{'grid run (cogiro8 straight)':34} {'poses':>9} {'wall':>8} {'compute':>8} "
               f"{'poses/s':>9} {'client':>8} {'worker':>8}")  # fmt: skip
-        grids = [(GRID_STEP, w) for w in order] + ([(0.04, 2), (0.04, 1)] if args.big else [])
+        grids = [(GRID_STEP, w) for w in order] + [(BIG_STEP, w) for w in (2, 1) if args.big]
         for k, (step, workers) in enumerate(grids):
             r = run_grid(step, workers, tmp / f"run{k}")
             runs.append((step, workers, r))
@@ -257,7 +259,7 @@ def main() -> int:
         two_wall = statistics.median(walls_two)
         print(f"1e6 poses, 2 workers: {two_wall:.1f} s wall, median (target <= 25 s)")
         if args.big:
-            big = {w: r["wall"] for step, w, r in runs if step == 0.04}
+            big = {w: r["wall"] for step, w, r in runs if step == BIG_STEP}
             print(f"9.96e6 poses: {big[1]:.1f} s / {big[2]:.1f} s, speed-up {big[1] / big[2]:.2f}x "
                   "(one pair)")  # fmt: skip
         fixed_cost(runs[: len(tiny)], tiny)

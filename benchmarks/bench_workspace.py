@@ -14,9 +14,10 @@ Workloads (issue 14 targets, 2 cores, medians after a warm-up):
    1 and with 2 workers, each in a subprocess, alternating 1, 2, 1 (``--quick``)
    or 1, 2, 1, 2, 1, 2, 1 (``--pairs N``: N 2-worker runs):
    wall time, speed-up (each 2-worker run against the mean of the 1-worker
-   runs around it, median), peak RSS of every process of the run (sampled
-   with psutil every 0.1 s). ``--big`` adds the
-   9.96e6-pose grid (step 0.04 m) with 2 workers and then 1 (its speed-up, one pair).
+   runs around it, median), peak RSS of every process of the run (the kernel's
+   high-water mark, read once a second; the largest exact, from ``wait4``).
+   ``--big`` adds the 9.96e6-pose grid (step 0.04 m) with 2 workers and then 1
+   (its speed-up, one pair).
 4. The fixed cost of a run: the same command on an 825-pose grid (step 1 m,
    one chunk) right after each grid run of workload 3, with its workers (so
    both see the machine at the same speed). It is what does not grow with the
@@ -36,6 +37,7 @@ from __future__ import annotations
 import argparse
 import itertools
 import json
+import os
 import shutil
 import statistics
 import subprocess
@@ -60,6 +62,10 @@ BIG_STEP = 0.04
 #: Grid step of the fixed-cost run: 825 poses of the same box, one chunk [m].
 FIXED_STEP = 1.0
 CABLEKIT = Path(sys.executable).parent / "cablekit"
+#: Seconds between two reads of the run's processes' peak RSS. The kernel keeps each
+#: peak (VmHWM), so a slow read loses none of it; reading every 0.1 s with psutil
+#: took 2 % of a core, which only the 2-worker runs pay (they have no idle core).
+SAMPLE_PERIOD = 1.0
 REGIONS = {
     "cogiro8": ((-7.0, -5.0, 0.5), (7.0, 5.0, 5.0), 0.2),
     "cdpr6": ((-150.0, -150.0, 50.0), (150.0, 150.0, 200.0), 0.1),
@@ -145,8 +151,25 @@ def bench_margin(n: int) -> tuple[str, float, float, str, bool]:
     return (f"cogiro8 margin, {n} poses", ours, base, acc, err <= 1e-6)
 
 
+def _peak_rss(pid: int) -> int:
+    """The high-water mark of a process's resident memory so far (VmHWM) [bytes], 0 if gone."""
+    try:
+        with open(f"/proc/{pid}/status") as status:
+            for line in status:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return 0
+
+
 def run_grid(step: float, workers: int, out: Path) -> dict[str, float]:
-    """One ``cablekit workspace`` run in a subprocess; wall time and peak RSS per process."""
+    """One ``cablekit workspace`` run in a subprocess; wall time and peak RSS per process.
+
+    Each process's peak is the kernel's high-water mark (VmHWM), read every
+    :data:`SAMPLE_PERIOD`; the peak of the whole run, ``peak_mb``, is exact:
+    ``wait4`` reports the largest of the command and every process it reaped.
+    """
     shutil.rmtree(out, ignore_errors=True)
     cmd = [str(CABLEKIT), "workspace", "cogiro8", "--box", "-7", "7", "-5", "5", "0.5", "5",
            "--step", str(step), "--workers", str(workers), "--out", str(out)]  # fmt: skip
@@ -157,20 +180,27 @@ def run_grid(step: float, workers: int, out: Path) -> dict[str, float]:
 
     def sample() -> None:
         root = psutil.Process(proc.pid)
-        while not stop.is_set():
+        while not stop.wait(SAMPLE_PERIOD):
             try:
-                for p in [root, *root.children(recursive=True)]:
-                    rss = p.memory_info().rss
-                    old = peaks.get(p.pid, ("", 0))[1]
-                    role = "client" if p.pid == proc.pid else " ".join(p.cmdline()[-3:])[:40]
-                    peaks[p.pid] = (role, max(old, rss))
-            except (psutil.NoSuchProcess, psutil.AccessDenied):
-                pass
-            time.sleep(0.1)
+                family = [root, *root.children(recursive=True)]
+            except psutil.NoSuchProcess:
+                return
+            for p in family:
+                if p.pid not in peaks:
+                    try:
+                        role = "client" if p.pid == proc.pid else " ".join(p.cmdline()[-3:])[:40]
+                    except (psutil.NoSuchProcess, psutil.AccessDenied):
+                        continue
+                    peaks[p.pid] = (role, 0)
+                role, old = peaks[p.pid]
+                peaks[p.pid] = (role, max(old, _peak_rss(p.pid)))
 
     thread = threading.Thread(target=sample, daemon=True)
     thread.start()
-    out_text, _ = proc.communicate()
+    assert proc.stdout is not None
+    proc.stdout.read()
+    _, status, usage = os.wait4(proc.pid, 0)  # its rusage: the largest RSS in the tree
+    proc.returncode = os.waitstatus_to_exitcode(status)
     wall = time.perf_counter() - t0
     stop.set()
     thread.join()
@@ -183,6 +213,7 @@ def run_grid(step: float, workers: int, out: Path) -> dict[str, float]:
         "poses": summary["poses"],
         "client_mb": client / 1e6,
         "worker_mb": others / 1e6,
+        "peak_mb": max(client, others, usage.ru_maxrss * 1024) / 1e6,  # ru_maxrss: KiB
         "fraction": summary["fraction_feasible"],
     }
 
@@ -263,7 +294,7 @@ def main() -> int:
             print(f"9.96e6 poses: {big[1]:.1f} s / {big[2]:.1f} s, speed-up {big[1] / big[2]:.2f}x "
                   "(one pair)")  # fmt: skip
         fixed_cost(runs[: len(tiny)], tiny)
-        peak = max(max(r["client_mb"], r["worker_mb"]) for _, _, r in runs)
+        peak = max(r["peak_mb"] for _, _, r in runs)
         print(f"peak RSS of any process: {peak:.0f} MB (target <= 1000 MB)")
         met += (speedup >= 1.7) + (two_wall <= 25) + (peak <= 1000)
         total += 3

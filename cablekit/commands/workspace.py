@@ -362,11 +362,15 @@ def _client(scheduler: str | None, workers: int) -> Any:
                 f"({type(exc).__name__}: {exc}); valid: the address of a running scheduler, "
                 "tcp://HOST:PORT"
             ) from None
+    from cablekit.commands.worker_exit import FreezeAtTeardown
+
     with dask.config.set(QUIET_CLUSTER):  # read when the scheduler, nannies, workers start
         cluster = LocalCluster(
             n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
         )
-        return Client(cluster)
+        client = Client(cluster)
+    client.register_plugin(FreezeAtTeardown())
+    return client
 
 
 def _progress(done: int, total: int, computed: int, poses: int, start: float, tty: bool) -> None:

@@ -167,3 +167,32 @@ def test_exit_codes_tell_a_usage_error_from_a_failed_run() -> None:
     ]
     assert [exit_code(e) for e in usage] == [EXIT_ERROR] * len(usage) == [2] * len(usage)
     assert [exit_code(e) for e in failed] == [EXIT_FAILED] * len(failed) == [1] * len(failed)
+
+
+CONSOLE_PROBE = """
+import gc, sys
+from cablekit import cli
+sys.argv = ["cablekit", *sys.argv[2:]]
+try:
+    code = {entry}()
+except SystemExit as stop:
+    code = stop.code
+print("freeze count", gc.get_freeze_count(), "code", code, file=sys.stderr)
+"""
+
+
+@pytest.mark.parametrize("argv", [["info", "cogiro8"], ["--version"], ["info", "nosuchrobot"]])
+def test_the_console_script_freezes_the_collector_and_main_does_not(
+    argv: list[str], tmp_path: Path
+) -> None:
+    results = {}
+    for entry in ("cli.console", "cli.main"):
+        code = CONSOLE_PROBE.format(entry=entry)
+        done = subprocess.run([sys.executable, "-c", code, "-", *argv], capture_output=True,
+                              text=True, timeout=60, cwd=tmp_path)  # fmt: skip
+        assert done.returncode == 0, done.stderr
+        last = done.stderr.strip().splitlines()[-1].split()
+        results[entry] = int(last[2]), last[4]
+    frozen, code = results["cli.console"]
+    assert frozen > 1000  # the imports' objects: the exit will not walk them
+    assert results["cli.main"] == (0, code)  # the same exit code, the collector untouched

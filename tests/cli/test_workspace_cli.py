@@ -188,6 +188,7 @@ def test_a_real_scheduler_and_two_workers_through_scheduler(tmp_path):
 
 def test_the_embedded_cluster_runs_quiet_and_leaves_the_callers_settings_alone():
     import dask
+    import distributed  # noqa: F401  (its import adds its settings' defaults to dask.config)
 
     before = {key: dask.config.get(key) for key in ws_cmd.QUIET_CLUSTER}
     assert before != ws_cmd.QUIET_CLUSTER  # Dask's defaults differ: the test can fail
@@ -198,6 +199,23 @@ def test_the_embedded_cluster_runs_quiet_and_leaves_the_callers_settings_alone()
         ws_cmd._close(client, None)
     assert list(settings.values()) == [ws_cmd.QUIET_CLUSTER]
     assert {key: dask.config.get(key) for key in ws_cmd.QUIET_CLUSTER} == before
+
+
+def test_the_embedded_cluster_freezes_a_worker_only_at_its_teardown():
+    import gc
+
+    from cablekit.commands.worker_exit import FreezeAtTeardown
+
+    client = ws_cmd._client(None, 1)
+    try:
+        serving = client.run(gc.get_freeze_count)
+        client.unregister_worker_plugin(FreezeAtTeardown.name)  # its teardown, as at the close
+        closing = client.run(gc.get_freeze_count)
+    finally:
+        ws_cmd._close(client, None)
+    assert list(serving.values()) == [0]  # a worker at work collects as usual
+    assert all(count > 1000 for count in closing.values())  # its exit will not walk them
+    assert gc.get_freeze_count() == 0  # the client's own collector is left alone
 
 
 def test_the_heap_setting_leaves_a_process_that_is_not_a_worker_alone():

@@ -14,8 +14,8 @@ Workloads (issue 14 targets, 2 cores, medians after a warm-up):
    1 and with 2 workers, each in a subprocess, alternating 1, 2, 1 (``--quick``)
    or 1, 2, 1, 2, 1, 2, 1 (``--pairs N``: N 2-worker runs):
    wall time, speed-up (each 2-worker run against the mean of the 1-worker
-   runs around it, median), peak RSS of every process of the run (the kernel's
-   high-water mark, read once a second; the largest exact, from ``wait4``).
+   runs around it, median), peak RSS of any process of the run (exact, from
+   ``wait4``) and of the workers (their kernel high-water marks, read once a second).
    ``--big`` adds the 9.96e6-pose grid (step 0.04 m) with 2 workers and then 1
    (its speed-up, one pair).
 4. The fixed cost of a run: the same command on an 825-pose grid (step 1 m,
@@ -164,16 +164,17 @@ def _peak_rss(pid: int) -> int:
 
 
 def run_grid(step: float, workers: int, out: Path) -> dict[str, float]:
-    """One ``cablekit workspace`` run in a subprocess; wall time and peak RSS per process.
+    """One ``cablekit workspace`` run in a subprocess; wall time and peak RSS.
 
-    Each process's peak is the kernel's high-water mark (VmHWM), read every
-    :data:`SAMPLE_PERIOD`; the peak of the whole run, ``peak_mb``, is exact:
-    ``wait4`` reports the largest of the command and every process it reaped.
+    ``peak_mb`` is exact: ``wait4`` reports the largest RSS of the command and
+    of every process it reaped. ``worker_mb`` is the largest of the command's
+    descendants, each read as its kernel high-water mark (VmHWM) every
+    :data:`SAMPLE_PERIOD` (a worker peaks in its first task).
     """
     shutil.rmtree(out, ignore_errors=True)
     cmd = [str(CABLEKIT), "workspace", "cogiro8", "--box", "-7", "7", "-5", "5", "0.5", "5",
            "--step", str(step), "--workers", str(workers), "--out", str(out)]  # fmt: skip
-    peaks: dict[int, tuple[str, int]] = {}
+    peaks: dict[int, int] = {}
     t0 = time.perf_counter()
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
     stop = threading.Event()
@@ -182,18 +183,11 @@ def run_grid(step: float, workers: int, out: Path) -> dict[str, float]:
         root = psutil.Process(proc.pid)
         while not stop.wait(SAMPLE_PERIOD):
             try:
-                family = [root, *root.children(recursive=True)]
+                family = root.children(recursive=True)
             except psutil.NoSuchProcess:
                 return
             for p in family:
-                if p.pid not in peaks:
-                    try:
-                        role = "client" if p.pid == proc.pid else " ".join(p.cmdline()[-3:])[:40]
-                    except (psutil.NoSuchProcess, psutil.AccessDenied):
-                        continue
-                    peaks[p.pid] = (role, 0)
-                role, old = peaks[p.pid]
-                peaks[p.pid] = (role, max(old, _peak_rss(p.pid)))
+                peaks[p.pid] = max(peaks.get(p.pid, 0), _peak_rss(p.pid))
 
     thread = threading.Thread(target=sample, daemon=True)
     thread.start()
@@ -205,15 +199,12 @@ def run_grid(step: float, workers: int, out: Path) -> dict[str, float]:
     stop.set()
     thread.join()
     summary = json.loads((out / "workspace_summary.json").read_text())
-    client = max((v for r, v in peaks.values() if r == "client"), default=0)
-    others = max((v for r, v in peaks.values() if r != "client"), default=0)
     return {
         "wall": wall,
         "compute": summary["seconds"],
         "poses": summary["poses"],
-        "client_mb": client / 1e6,
-        "worker_mb": others / 1e6,
-        "peak_mb": max(client, others, usage.ru_maxrss * 1024) / 1e6,  # ru_maxrss: KiB
+        "peak_mb": usage.ru_maxrss * 1024 / 1e6,  # ru_maxrss is in KiB
+        "worker_mb": max(peaks.values(), default=0) / 1e6,
         "fraction": summary["fraction_feasible"],
     }
 
@@ -269,7 +260,7 @@ def main() -> int:
         runs: list[tuple[float, int, dict[str, float]]] = []
         tiny: list[float] = []  # the one-chunk run after each 1e6-pose run (workload 4)
         print(f"\n{'grid run (cogiro8 straight)':34} {'poses':>9} {'wall':>8} {'compute':>8} "
-              f"{'poses/s':>9} {'client':>8} {'worker':>8}")  # fmt: skip
+              f"{'poses/s':>9} {'peak':>8} {'worker':>8}")  # fmt: skip
         grids = [(GRID_STEP, w) for w in order] + [(BIG_STEP, w) for w in (2, 1) if args.big]
         for k, (step, workers) in enumerate(grids):
             r = run_grid(step, workers, tmp / f"run{k}")
@@ -278,7 +269,7 @@ def main() -> int:
                 tiny.append(run_grid(FIXED_STEP, workers, tmp / f"fixed{k}")["wall"])
             print(f"{f'step {step} m, {workers} worker(s)':34} {r['poses']:9.3g} "
                   f"{r['wall']:7.1f}s {r['compute']:7.1f}s {r['poses'] / r['compute']:9.3g} "
-                  f"{r['client_mb']:6.0f}MB {r['worker_mb']:6.0f}MB")  # fmt: skip
+                  f"{r['peak_mb']:6.0f}MB {r['worker_mb']:6.0f}MB")  # fmt: skip
         grid_runs = [r for _, _, r in runs[: len(order)]]
         ratios = [one / two for one, two in around([r["wall"] for r in grid_runs])]
         compute_ratios = [one / two for one, two in around([r["compute"] for r in grid_runs])]

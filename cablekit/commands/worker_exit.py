@@ -18,8 +18,8 @@ class FreezeAtTeardown(WorkerPlugin):
     """At the worker's close, take every object out of the garbage collector's reach.
 
     The process then ends without the collections the interpreter's exit makes
-    over its imports (Dask, numpy, Pinocchio, cablekit): 0.11-0.15 s of CPU ->
-    0.02 s, on the close of every run. Only at teardown, and only on the
+    over its imports (Dask, numpy, Pinocchio, cablekit): 0.10-0.15 s of CPU ->
+    0.01-0.02 s, on the close of every run. Only at teardown, and only on the
     embedded cluster: a worker of a cluster given with ``--scheduler`` serves
     others after this run, and freezing would keep their garbage forever.
     """

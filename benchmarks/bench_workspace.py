@@ -214,15 +214,14 @@ def around(values: list[float]) -> list[tuple[float, float]]:
     return [(0.5 * (values[k - 1] + values[k + 1]), values[k]) for k in range(1, len(values), 2)]
 
 
-def fixed_cost(runs: list[tuple[float, int, dict[str, float]]], tiny: list[float]) -> None:
+def fixed_cost(walls: list[tuple[float, float]], tiny: list[float]) -> None:
     """Workload 4: what a one-chunk grid costs, and the speed-up of the rest of the grid runs.
 
-    ``tiny[k]`` is the one-chunk run made right after ``runs[k]`` with its workers,
+    ``walls`` are the grid runs as :func:`around` pairs them; ``tiny[k]`` is the
+    one-chunk run made right after grid run ``k`` with its workers (1, 2, 1, ...),
     so both see the machine at the same speed.
     """
-    fixed = {w: statistics.median(t for (_, n, _), t in zip(runs, tiny) if n == w)
-             for w in (1, 2)}  # fmt: skip
-    walls = around([r["wall"] for _, _, r in runs])
+    fixed = {1: statistics.median(tiny[0::2]), 2: statistics.median(tiny[1::2])}
     ratios, ceilings = [], []
     for (one, two), (one_fixed, two_fixed) in zip(walls, around(tiny)):
         ratios.append((one - one_fixed) / (two - two_fixed))
@@ -271,20 +270,20 @@ def main() -> int:
                   f"{r['wall']:7.1f}s {r['compute']:7.1f}s {r['poses'] / r['compute']:9.3g} "
                   f"{r['peak_mb']:6.0f}MB {r['worker_mb']:6.0f}MB")  # fmt: skip
         grid_runs = [r for _, _, r in runs[: len(order)]]
-        ratios = [one / two for one, two in around([r["wall"] for r in grid_runs])]
+        walls = around([r["wall"] for r in grid_runs])
+        ratios = [one / two for one, two in walls]
         compute_ratios = [one / two for one, two in around([r["compute"] for r in grid_runs])]
         speedup = statistics.median(ratios)
-        walls_two = [r["wall"] for step, w, r in runs if w == 2 and step == GRID_STEP]
         print(f"speed-up 1 -> 2 workers (wall): {speedup:.2f}x, median of "
               f"{', '.join(f'{x:.2f}' for x in ratios)} (target >= 1.7); in the run "
               f"(cluster, tasks, store): {statistics.median(compute_ratios):.2f}x")  # fmt: skip
-        two_wall = statistics.median(walls_two)
+        two_wall = statistics.median(two for _, two in walls)
         print(f"1e6 poses, 2 workers: {two_wall:.1f} s wall, median (target <= 25 s)")
         if args.big:
             big = {w: r["wall"] for step, w, r in runs if step == BIG_STEP}
             print(f"9.96e6 poses: {big[1]:.1f} s / {big[2]:.1f} s, speed-up {big[1] / big[2]:.2f}x "
                   "(one pair)")  # fmt: skip
-        fixed_cost(runs[: len(tiny)], tiny)
+        fixed_cost(walls, tiny)
         peak = max(r["peak_mb"] for _, _, r in runs)
         print(f"peak RSS of any process: {peak:.0f} MB (target <= 1000 MB)")
         met += (speedup >= 1.7) + (two_wall <= 25) + (peak <= 1000)

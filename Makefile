@@ -27,6 +27,7 @@ test: lint typecheck unit
 lint: install
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
+	cd $(VENV) && bin/lint-imports --no-logo --no-cache ../pyproject.toml  # the layers (docs/architecture.md)
 
 # mypy runs outside the checkout so it resolves cablekit through the
 # installed link tree (the subpackages are mapped folders).

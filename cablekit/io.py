@@ -23,8 +23,9 @@ from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any, Literal, NamedTuple
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from cablekit.arrays import FloatArray
 from cablekit.errors import CablekitError
 
 if TYPE_CHECKING:
@@ -44,7 +45,6 @@ __all__ = [
     "write_text",
 ]
 
-FloatArray = NDArray[np.float64]
 
 #: Suffix of the file being written beside its target.
 PART_SUFFIX = ".part"

@@ -23,13 +23,13 @@ import math
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from cablekit.arrays import FloatArray
 from cablekit.errors import AdmittanceError
 
 __all__ = ["Admittance"]
 
-FloatArray = NDArray[np.float64]
 Value = float | FloatArray
 
 

@@ -53,8 +53,9 @@ from collections.abc import Sequence
 from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from cablekit.arrays import FloatArray
 from cablekit.control.admittance import Admittance
 from cablekit.control.stiffness import balancing_tensions, elastic_cables, stiffness
 from cablekit.errors import CommandRangeError, StiffnessError
@@ -73,7 +74,6 @@ __all__ = [
     "stiffening",
 ]
 
-FloatArray = NDArray[np.float64]
 
 #: Pretension levels (lowest tension bound [N]) :func:`stiffening` tries.
 PRETENSIONS = (5.0, 10.0, 20.0, 40.0, 80.0)

@@ -27,6 +27,7 @@ from typing import NamedTuple, TypeAlias
 import numpy as np
 from numpy.typing import NDArray
 
+from cablekit.arrays import FloatArray
 from cablekit.kinematics.cables import CableModel, CableState, HeldState
 from cablekit.robots.robot import CableRobot, PlatformGeometry
 
@@ -43,8 +44,6 @@ __all__ = [
     "incidence",
     "platform_wrench_derivative",
 ]
-
-FloatArray = NDArray[np.float64]
 
 
 class RoutedCables:

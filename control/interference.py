@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from cablekit.arrays import FloatArray
 from cablekit.errors import ConfigurationError
 
 if TYPE_CHECKING:
@@ -29,7 +30,6 @@ if TYPE_CHECKING:
 
 __all__ = ["Interference", "interference"]
 
-FloatArray = NDArray[np.float64]
 
 #: Points closer than this are one point (shared anchors or attachments) [m].
 SHARED = 1e-9

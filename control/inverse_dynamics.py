@@ -43,6 +43,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.linalg.lapack import dgesv
 
 from cablekit import validate
+from cablekit.arrays import BoolArray, FloatArray
 from cablekit.control.cable_forces import (
     CableForces,
     PlatformCables,
@@ -65,8 +66,6 @@ from cablekit.robots.robot import CableRobot
 
 __all__ = ["CableModelKind", "InverseDynamicsResult", "inverse_dynamics"]
 
-FloatArray = NDArray[np.float64]
-BoolArray = NDArray[np.bool_]
 
 #: Default relative equilibrium tolerance of the nonlinear solves [-].
 CATENARY_TOL = 1e-10

@@ -55,18 +55,15 @@ from collections.abc import Callable, Sequence
 from typing import NamedTuple
 
 import numpy as np
-from numpy.typing import NDArray
 from scipy.optimize import linprog, lsq_linear
 
+from cablekit.arrays import BoolArray, FloatArray, IntArray
 from cablekit.control.cable_forces import CableForces, PlatformCables
 from cablekit.control.tension_distribution import TensionDistributor
 from cablekit.kinematics.cables import CableModel, CableState
 
 __all__ = ["KKT_TOL", "Intervals", "Outcome", "solve_redundant", "taut_intervals"]
 
-FloatArray = NDArray[np.float64]
-BoolArray = NDArray[np.bool_]
-IntArray = NDArray[np.int_]
 
 #: Stationarity tolerance relative to the largest |d f / d p_i| [-]. A step
 #: that cuts a stationarity error s lowers f by ~ s^2 / (2 h): with f known to

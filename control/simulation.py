@@ -51,6 +51,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.linalg import lapack
 
 from cablekit import validate
+from cablekit.arrays import BoolArray, FloatArray
 from cablekit.control.cable_forces import cross_matrices, platform_wrench_derivative
 from cablekit.errors import ArgumentError, CablekitError, ConfigurationError, SimulationError
 from cablekit.kinematics.cables import CABLE_MODELS, CableModel, Elastic, cable_model
@@ -58,8 +59,6 @@ from cablekit.robots.robot import CableRobot, point_hessians
 
 __all__ = ["IVP_METHODS", "Integrator", "Simulation", "Stepper", "simulate"]
 
-FloatArray = NDArray[np.float64]
-BoolArray = NDArray[np.bool_]
 External = Callable[[float, FloatArray, FloatArray], ArrayLike]
 
 #: scipy's adaptive solvers that ``method="solve_ivp"`` can use (``ivp_method``).

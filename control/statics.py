@@ -24,9 +24,10 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from cablekit import validate
+from cablekit.arrays import FloatArray
 from cablekit.control.stiffness import (
     SEED_TENSION,
     _check_wrench,
@@ -50,7 +51,6 @@ __all__ = [
     "weight_test",
 ]
 
-FloatArray = NDArray[np.float64]
 
 #: Newton stops when ||r|| is below this [N m].
 RESIDUAL_TOLERANCE = 1e-12

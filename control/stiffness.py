@@ -39,9 +39,10 @@ from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 from scipy.linalg import lapack
 
+from cablekit.arrays import FloatArray
 from cablekit.control.tension_distribution import TensionDistributor, TensionResult
 from cablekit.errors import StiffnessError
 from cablekit.kinematics.cables import Elastic
@@ -62,7 +63,6 @@ __all__ = [
     "stiffness",
 ]
 
-FloatArray = NDArray[np.float64]
 
 #: Uniform cable tension of the seed's stiffness study [N].
 SEED_TENSION = 20.0

@@ -20,9 +20,10 @@ from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from cablekit import validate
+from cablekit.arrays import FloatArray
 from cablekit.control.stiffness import SEED_TENSION, Stiffness, stiffness
 from cablekit.errors import ArgumentError, StiffnessError
 from cablekit.kinematics.ik import IKResult, pose_error, solve_ik, target_pose
@@ -39,7 +40,6 @@ __all__ = [
     "stiffness_map",
 ]
 
-FloatArray = NDArray[np.float64]
 
 #: The seed's tool target position [m] (orientation: the rest orientation).
 PLANNING_TARGET = (0.390, -0.050, 0.050)

@@ -39,16 +39,15 @@ from typing import NamedTuple
 import numpy as np
 import osqp
 import scipy.sparse as sp
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 from osqp.interface import OSQPException
 from scipy.linalg.lapack import dposv
 
+from cablekit.arrays import BoolArray, FloatArray
 from cablekit.errors import SolverError, TensionBoundsError
 
 __all__ = ["TensionDistributor", "TensionResult"]
 
-FloatArray = NDArray[np.float64]
-BoolArray = NDArray[np.bool_]
 
 #: Relative equilibrium tolerance of a feasible sample, ||W t - w|| / ||w|| [-].
 RESIDUAL_TOL = 1e-9

@@ -58,6 +58,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from cablekit import validate
+from cablekit.arrays import FloatArray, IntArray
 from cablekit.control.cable_forces import PlatformCables
 from cablekit.control.inverse_dynamics import CableModelKind, inverse_dynamics
 from cablekit.errors import ConfigurationError, GimbalLockError
@@ -74,8 +75,6 @@ __all__ = [
     "zonotope_margin",
 ]
 
-FloatArray = NDArray[np.float64]
-IntArray = NDArray[np.int_]
 
 #: Relative size below which a facet normal's generalized cross product is zero [-].
 DEGENERATE = 1e-12

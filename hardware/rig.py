@@ -55,8 +55,9 @@ from contextlib import contextmanager
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from cablekit.arrays import FloatArray
 from cablekit.errors import (
     CablekitWarning,
     CommandRangeError,
@@ -85,7 +86,6 @@ if TYPE_CHECKING:
 
 __all__ = ["Drive", "Measurements", "Rig", "SensorSlot"]
 
-FloatArray = NDArray[np.float64]
 DRIVE_PERIOD = 1e-3  #: [s] C610 feedback period (the emulated drives step at it)
 _rigs = itertools.count()
 

@@ -49,8 +49,9 @@ import time
 from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from cablekit.arrays import FloatArray
 from cablekit.control.simulation import Stepper
 from cablekit.control.statics import cable_springs
 from cablekit.control.stiffness import balancing_tensions, elastic_cables
@@ -64,8 +65,6 @@ if TYPE_CHECKING:
     from cablekit.robots import CableRobot
 
 __all__ = ["PARAMETERS", "Parameter", "Twin", "TwinRig"]
-
-FloatArray = NDArray[np.float64]
 
 
 class Parameter(NamedTuple):

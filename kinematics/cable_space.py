@@ -21,9 +21,10 @@ from collections.abc import Sequence
 from typing import NamedTuple
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from cablekit import validate
+from cablekit.arrays import FloatArray
 from cablekit.errors import TrajectoryError
 from cablekit.kinematics.ik import check_joint_limits
 from cablekit.kinematics.scurve import (
@@ -47,7 +48,6 @@ __all__ = [
     "plan_arm_move",
 ]
 
-FloatArray = NDArray[np.float64]
 
 #: Points on the joint-space line used to bound d(length)/ds before timing [-].
 PATH_SAMPLES = 201

@@ -57,6 +57,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from cablekit import validate
+from cablekit.arrays import BoolArray, FloatArray
 from cablekit.control.tension_distribution import TensionDistributor
 from cablekit.errors import ConfigurationError
 from cablekit.kinematics.cables import CableModel, Catenary, Straight, cable_model, plane_geometry
@@ -65,8 +66,6 @@ from cablekit.robots.robot import CableRobot, PlatformGeometry
 
 __all__ = ["ForwardResult", "forward_kinematics"]
 
-FloatArray = NDArray[np.float64]
-BoolArray = NDArray[np.bool_]
 
 #: Default relative equilibrium / length tolerance [-].
 FORWARD_TOL = 1e-10

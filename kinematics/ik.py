@@ -46,6 +46,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from cablekit import validate
+from cablekit.arrays import FloatArray
 from cablekit.errors import ConfigurationError, IKError
 from cablekit.robots import CableRobot
 
@@ -60,7 +61,6 @@ __all__ = [
     "solve_ik_gradient_projection",
 ]
 
-FloatArray = NDArray[np.float64]
 
 #: A joint within this distance of a limit counts as active [rad].
 ACTIVE_LIMIT_TOLERANCE = 1e-6

@@ -53,6 +53,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from cablekit.arrays import FloatArray
 from cablekit.errors import TrajectoryError, WorkTooLargeError
 
 __all__ = [
@@ -73,7 +74,6 @@ __all__ = [
     "unit_profile",
 ]
 
-FloatArray = NDArray[np.float64]
 
 #: Largest number of samples a planned move may have (memory guard) [-].
 MAX_SAMPLES = 100_000_000

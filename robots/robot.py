@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import threading
 from collections.abc import Callable, Hashable, Sequence
 from pathlib import Path
 from typing import NamedTuple, TypeVar, cast
@@ -11,6 +12,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from cablekit.arrays import FloatArray
 from cablekit.errors import ConfigurationError, FrameNotFoundError, GimbalLockError
 from cablekit.robots.spec import Cable, HardwareSpec, RobotKind, check_cables, invalid_gravity
 from cablekit.robots.urdf import build_model
@@ -28,7 +30,6 @@ __all__ = [
     "point_hessians",
 ]
 
-FloatArray = NDArray[np.float64]
 _T = TypeVar("_T")
 
 #: |cos(pitch)| below this is reported as gimbal lock [-].
@@ -240,6 +241,7 @@ class CableRobot:
         self.model = model
         self.model.gravity.linear = np.array([0.0, 0.0, -float(gravity)])
         self.data = model.createData()
+        self._scratch = threading.local()
         self.name = name or model.name
         self.unit_blocks = self._find_unit_blocks()
         self.urdf_path = urdf_path
@@ -473,6 +475,30 @@ class CableRobot:
         except KeyError:
             value = self._derived[key] = build()
             return value
+
+    def __getstate__(self) -> dict[str, object]:
+        """Pickle without the per-thread scratch (a Dask worker builds its own)."""
+        state = dict(self.__dict__)
+        del state["_scratch"]
+        return state
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        self.__dict__.update(state)
+        self._scratch = threading.local()
+
+    def scratch_data(self) -> pin.Data:
+        """Pinocchio ``Data`` for the work of one call, one per thread.
+
+        Each routine that takes it fills what it reads (kinematics, Jacobians,
+        dynamics) before reading it, so nothing one call leaves in it changes
+        a later result; read it only inside the call that filled it. Users
+        who want to keep Pinocchio results create their own with
+        ``robot.model.createData()``.
+        """
+        data = getattr(self._scratch, "data", None)
+        if data is None:
+            data = self._scratch.data = self.model.createData()
+        return data
 
     def neutral(self) -> FloatArray:
         """Rest configuration, shape ``(nq,)``."""

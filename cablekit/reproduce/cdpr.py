@@ -18,8 +18,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
+from cablekit.arrays import FloatArray
 from cablekit.control.inverse_dynamics import InverseDynamicsResult, inverse_dynamics
 from cablekit.io import new_figure, save_figure, write_table, write_text
 from cablekit.kinematics.cables import Catenary
@@ -27,7 +27,6 @@ from cablekit.robots import load_robot
 
 DESCRIPTION = "seed 000: cdpr6 inverse dynamics, straight vs catenary cables (+ cogiro8)"
 
-FloatArray = NDArray[np.float64]
 
 #: Time step of the seed trajectory [s].
 SEED_STEP = 0.1

@@ -35,8 +35,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
+from cablekit.arrays import FloatArray
 from cablekit.control import inverse_dynamics, simulate
 from cablekit.control.cable_forces import held_wrench
 from cablekit.control.statics import cable_springs, weight_test
@@ -50,7 +50,6 @@ DESCRIPTION = (
     "issue 11: forward kinematics round trip and open-loop simulation (cdpr6, cogiro8, arm8)"
 )
 
-FloatArray = NDArray[np.float64]
 
 #: Steel's density [kg/m^3] and Young's modulus [Pa] (ASSUMED for cdpr6's ropes).
 STEEL_DENSITY, STEEL_E = 7850.0, 210e9

@@ -38,6 +38,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from cablekit.arrays import FloatArray
 from cablekit.control.arm_control import (
     ArmController,
     CableReference,
@@ -54,7 +55,6 @@ from cablekit.robots import load_robot
 
 DESCRIPTION = "seed 002: the closed-loop twin (speeds, tension, static and dynamic stiffness)"
 
-FloatArray = NDArray[np.float64]
 
 RATE = 500.0  #: [Hz] loop rate
 DT = 1.0 / RATE

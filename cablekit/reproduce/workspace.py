@@ -40,8 +40,8 @@ from pathlib import Path
 from typing import Any, NamedTuple
 
 import numpy as np
-from numpy.typing import NDArray
 
+from cablekit.arrays import FloatArray
 from cablekit.commands.workspace import Grid, draw_slice, plan_grid, write_cloud
 from cablekit.control import workspace
 from cablekit.control.workspace import Status, WorkspaceResult
@@ -50,7 +50,6 @@ from cablekit.robots import CableRobot, load_robot
 
 DESCRIPTION = "issue 14: wrench-feasible workspace, straight vs catenary (cogiro8, cdpr6)"
 
-FloatArray = NDArray[np.float64]
 
 #: The cable models compared.
 MODELS = ("straight", "catenary")

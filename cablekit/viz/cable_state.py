@@ -6,15 +6,14 @@ from collections.abc import Sequence
 from typing import NamedTuple
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from cablekit.arrays import FloatArray
 from cablekit.control.tension_distribution import TensionDistributor
 from cablekit.errors import CablekitError, ViewerError
 from cablekit.robots import CableRobot
 
 __all__ = ["CableDrawing", "check_cable_points", "heavy_cables", "static_tensions"]
-
-FloatArray = NDArray[np.float64]
 
 
 def static_tensions(robot: CableRobot, qs: ArrayLike) -> FloatArray:

@@ -17,9 +17,10 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from cablekit.arrays import FloatArray
+
 __all__ = ["INFEASIBLE_COLOR", "TensionColorScale", "nice_ceiling"]
 
-FloatArray = NDArray[np.float64]
 
 #: Nine evenly spaced samples of matplotlib's viridis map (RGB in 0..1).
 _VIRIDIS = np.array(

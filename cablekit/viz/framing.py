@@ -6,13 +6,12 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from cablekit.arrays import FloatArray
 from cablekit.errors import ViewerError
 
 __all__ = ["CameraView", "fit_camera", "view_direction"]
-
-FloatArray = NDArray[np.float64]
 
 
 class CameraView(NamedTuple):

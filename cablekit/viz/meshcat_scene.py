@@ -29,8 +29,9 @@ from typing import Any
 
 import numpy as np
 import pinocchio as pin
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from cablekit.arrays import FloatArray
 from cablekit.errors import ViewerError
 from cablekit.robots import CableRobot
 from cablekit.viz.colors import TensionColorScale
@@ -41,7 +42,6 @@ from cablekit.viz.viewer import Viewer
 
 __all__ = ["PLATFORM_FRAME", "MeshcatViewer"]
 
-FloatArray = NDArray[np.float64]
 
 #: meshcat's scene root is rotated so that z is up (three.js is y-up).
 _Z_UP = np.array([[1.0, 0, 0, 0], [0, 0, 1, 0], [0, -1, 0, 0], [0, 0, 0, 1]])

@@ -28,6 +28,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from cablekit.arrays import FloatArray
 from cablekit.errors import ViewerError
 from cablekit.robots import CableRobot
 from cablekit.viz.cable_state import check_cable_points, static_tensions
@@ -48,7 +49,6 @@ __all__ = [
     "translations",
 ]
 
-FloatArray = NDArray[np.float64]
 
 #: Frame of a platform robot's moving body.
 PLATFORM_FRAME = "platform"

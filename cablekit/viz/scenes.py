@@ -12,8 +12,9 @@ from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from cablekit.arrays import FloatArray
 from cablekit.errors import ViewerError
 from cablekit.robots import CableRobot, example_robot_data_dir, example_robot_urdf, load_robot
 from cablekit.viz.cable_state import heavy_cables
@@ -29,7 +30,6 @@ __all__ = [
     "urdf_scene",
 ]
 
-FloatArray = NDArray[np.float64]
 
 #: Columns of a platform trajectory file, and their q index (q = x, y, z, yaw, pitch, roll).
 PLATFORM_COLUMNS = {"x": 0, "y": 1, "z": 2, "yaw": 3, "pitch": 4, "roll": 5}

@@ -31,13 +31,11 @@ from typing import TYPE_CHECKING, ClassVar, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from cablekit.arrays import BoolArray, FloatArray
 from cablekit.errors import CableModelError
 
 if TYPE_CHECKING:
     from cablekit.robots.spec import Cable
-
-FloatArray = NDArray[np.float64]
-BoolArray = NDArray[np.bool_]
 
 
 class CableState(NamedTuple):

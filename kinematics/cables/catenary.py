@@ -54,6 +54,7 @@ from typing import TYPE_CHECKING, NamedTuple, TypeVar
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from cablekit.arrays import BoolArray, FloatArray
 from cablekit.errors import CatenaryError
 from cablekit.kinematics.cables import (
     CableEnds,
@@ -78,10 +79,8 @@ __all__ = [
     "plane_geometry",
 ]
 
-FloatArray = NDArray[np.float64]
 _Num = TypeVar("_Num", float, FloatArray)
 _T = TypeVar("_T")
-BoolArray = NDArray[np.bool_]
 
 #: lambda = w c / (2 p) above which a cable is slack (exponentially long) [-].
 SLACK_LAMBDA = 300.0

@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from cablekit.arrays import FloatArray
 from cablekit.errors import ConfigurationError
 from cablekit.kinematics.cables import CableModel, CableState, HeldState
 
@@ -20,8 +21,6 @@ if TYPE_CHECKING:
     from cablekit.robots.spec import Cable
 
 __all__ = ["Elastic", "Straight"]
-
-FloatArray = NDArray[np.float64]
 
 
 class Straight(CableModel):

@@ -1,12 +1,14 @@
 site_name: cablekit
 site_description: Modelling, analysis and control of cable-driven robots on Pinocchio
-repo_url: ""
+repo_url: https://github.com/cablekit/cablekit
+edit_uri: blob/main/docs/
 docs_dir: docs
 site_dir: site
 theme:
   name: readthedocs
 nav:
   - Home: index.md
+  - A guided tour: guide.md
   - Tutorials:
       - 1. Your robot: tutorials/01-your-robot.md
       - 2. Heavy cables: tutorials/02-heavy-cables.md
@@ -19,6 +21,8 @@ nav:
       - Hardware: reference/hardware.md
       - The monitor page: reference/monitor.md
       - Files: reference/io.md
+  - Architecture: architecture.md
+  - Benchmarks: benchmarks.md
 plugins:
   - search
   - mkdocstrings:

@@ -1,13 +1,13 @@
 """Benchmark of the cable core: inverse dynamics against competent baselines, one table.
 
-Workloads (DESIGN.md section 10 targets, 2 cores, medians after a warm-up):
+Workloads (the targets of docs/benchmarks.md, 2 cores, medians after a warm-up):
 
 1. cdpr6 catenary inverse dynamics over the seed circle (629 poses), batched,
    against three per-pose scipy baselines on the same physics (the model's
    ``state``, Pinocchio's geometry and rnea, the straight-line start):
    ``root(method="hybr")`` with the exact Jacobian (the best one), SLSQP on
    ||r||^2 / ||tau||^2 with the exact gradient, and SLSQP with
-   finite-difference gradients (the seed paper's method). Their geometry,
+   finite-difference gradients (the method of Yan & Shang 2015). Their geometry,
    rnea and straight-line start are computed batched (vectorised) and their
    cost is added per pose; each cable's map J^T [I; [lever]x] is folded
    into one ``(nv, 3 m)`` matrix per pose, so an evaluation is one

@@ -1,4 +1,4 @@
-"""The README's Python snippets run, in order, in one namespace."""
+"""The README's Python tour runs, and it is as short as the README promises."""
 
 import re
 from pathlib import Path
@@ -8,31 +8,24 @@ import numpy as np
 README = Path(__file__).resolve().parents[1] / "README.md"
 
 
-def test_readme_snippets_run() -> None:
+def test_readme_tour_runs() -> None:
     blocks = re.findall(r"```python\n(.*?)```", README.read_text(), flags=re.S)
-    assert blocks
-    from cablekit.kinematics.cables import CABLE_MODELS
-
-    models = dict(CABLE_MODELS)
+    assert len(blocks) == 1
     namespace: dict[str, object] = {}
-    try:
-        for block in blocks:
-            exec(compile(block, str(README), "exec"), namespace)
-    finally:  # the README registers a model of its own
-        CABLE_MODELS.clear()
-        CABLE_MODELS.update(models)
-    lossy = namespace["lossy"]
-    np.testing.assert_allclose(lossy.anchor_tensions / lossy.tensions, 1.02)  # type: ignore[attr-defined]
-    sol, move, s, ik = (namespace[k] for k in ("sol", "move", "s", "ik"))
-    assert sol.feasible.all()  # type: ignore[attr-defined]
-    assert ik.converged  # type: ignore[attr-defined]
-    assert s.k_z > 0  # type: ignore[attr-defined]
+    exec(compile(blocks[0], str(README), "exec"), namespace)
+    sol, k, move, cdpr = (namespace[n] for n in ("sol", "k", "move", "cdpr"))
+    assert sol.feasible.all() and sol.reason(0) == ""  # type: ignore[attr-defined]
+    assert sol.tensions.shape == (101, 6)  # type: ignore[attr-defined]
+    lo, hi = cdpr.tension_bounds  # type: ignore[attr-defined]
+    assert (sol.tensions >= lo - 1e-6).all() and (sol.tensions <= hi + 1e-6).all()  # type: ignore[attr-defined]
+    assert k.k_z > 0  # type: ignore[attr-defined]
     assert move.p[-1] == 0.010  # type: ignore[attr-defined]
-    fk, sim, cog = (namespace[k] for k in ("fk", "sim", "cog"))
-    assert fk.converged[0] and fk.stable[0]  # type: ignore[attr-defined]
-    assert np.abs(fk.q[0] - cog.neutral()).max() < 1e-9  # type: ignore[attr-defined]
-    assert sim.completed and not sim.slack.any()  # type: ignore[attr-defined]
-    assert sim.q[-1, 2] > sim.q[0, 2]  # type: ignore[attr-defined]  (shorter cables lift it)
-    ws = namespace["ws"]
-    assert ws.feasible.shape == (5,) and ws.feasible[2]  # type: ignore[attr-defined]  (the centre)
-    assert (ws.margin[ws.feasible] > 0).all()  # type: ignore[attr-defined]
+    assert np.isclose(move.v.max(), 0.004)  # type: ignore[attr-defined]
+
+
+def test_readme_is_short_and_shows_the_install() -> None:
+    text = README.read_text()
+    assert len(text.splitlines()) <= 150
+    assert "pip install ." in text and "make demo" in text and "make test" in text
+    tour = re.findall(r"```python\n(.*?)```", text, flags=re.S)[0]
+    assert len(tour.strip().splitlines()) <= 22

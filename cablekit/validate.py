@@ -1,5 +1,8 @@
 """Validation of numeric arguments: tolerances, iteration counts, limits, work estimates.
 
+The ground of the package: it knows numbers and names, never a robot (a
+robot's own checks, such as ``CableRobot.check_tension_bounds``, call these).
+
 Every check returns the value as a plain Python number and raises a
 :class:`~cablekit.errors.CablekitError` whose message names the argument, its
 value and the valid range. ``error`` picks the error class; it is called as
@@ -12,19 +15,19 @@ from __future__ import annotations
 
 import math
 import operator
-from collections.abc import Callable
-from typing import TYPE_CHECKING, Any
+import warnings
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING, Any, Protocol
 
 from cablekit.errors import ArgumentError, CablekitError, TensionBoundsError, WorkTooLargeError
 
 if TYPE_CHECKING:
-    from numpy.typing import NDArray
-
-    from cablekit.robots import CableRobot
+    from cablekit.arrays import FloatArray
 
 __all__ = [
     "MAX_WORK_BYTES",
     "MAX_WORK_SAMPLES",
+    "cable_bounds",
     "check_work",
     "tension_bounds",
     "finite",
@@ -163,13 +166,23 @@ def check_work(
     )
 
 
-def tension_bounds(
-    robot: CableRobot, bounds: tuple[Any, Any] | None, *, finite_max: bool = False
-) -> tuple[NDArray[Any], NDArray[Any]]:
-    """``(t_min, t_max)`` as two ``(m,)`` arrays [N]; ``None``: the robot's own bounds.
+def cable_bounds(
+    bounds: tuple[Any, Any],
+    cable_names: Sequence[str],
+    owner: str = "",
+    *,
+    finite_max: bool = False,
+) -> tuple[FloatArray, FloatArray]:
+    """``(t_min, t_max)`` as two ``(m,)`` arrays [N], one entry per cable of ``cable_names``.
 
     Each bound is a number or one per cable; valid: 0 <= t_min <= t_max, t_min
     finite (and t_max finite with ``finite_max``).
+
+    Args:
+        bounds: ``(t_min, t_max)`` [N], each a number or ``m`` numbers.
+        cable_names: The ``m`` cables, in order (for the messages).
+        owner: Who the cables belong to (a robot's name), prefixed to the messages.
+        finite_max: Also refuse an infinite t_max.
 
     Raises:
         TensionBoundsError: Not two numbers or two ``(m,)`` sequences, or a
@@ -177,15 +190,14 @@ def tension_bounds(
     """
     import numpy as np
 
-    if bounds is None:
-        return robot.tension_bounds
-    m = robot.num_cables
+    at = f"{owner}: " if owner else ""
+    m = len(cable_names)
     try:
         lo = np.broadcast_to(np.asarray(bounds[0], dtype=float), (m,)).copy()
         hi = np.broadcast_to(np.asarray(bounds[1], dtype=float), (m,)).copy()
     except (TypeError, ValueError, IndexError):
         raise TensionBoundsError(
-            f"{robot.name}: tension_bounds must be (t_min, t_max), each a number or {m} numbers "
+            f"{at}tension_bounds must be (t_min, t_max), each a number or {m} numbers "
             f"[N]; got {bounds!r}"
         ) from None
     bad = np.isnan(lo) | np.isnan(hi) | (lo > hi) | (lo < 0) | np.isinf(lo)
@@ -199,10 +211,35 @@ def tension_bounds(
             else "0 <= t_min <= t_max, t_min finite"
         )
         raise TensionBoundsError(
-            f"{robot.name}: cable {robot.cable_names[i]!r}: t_min = {lo[i]} N > t_max = "
+            f"{at}cable {cable_names[i]!r}: t_min = {lo[i]} N > t_max = "
             f"{hi[i]} N or not valid; valid: {valid}"
             if lo[i] > hi[i]
-            else f"{robot.name}: cable {robot.cable_names[i]!r}: bounds ({lo[i]}, {hi[i]}) N are "
+            else f"{at}cable {cable_names[i]!r}: bounds ({lo[i]}, {hi[i]}) N are "
             f"not valid; valid: {valid}"
         )
     return lo, hi
+
+
+class _Bounded(Protocol):
+    """What :func:`tension_bounds` reads of a robot."""
+
+    def check_tension_bounds(
+        self, bounds: tuple[Any, Any] | None = None, *, finite_max: bool = False
+    ) -> tuple[FloatArray, FloatArray]: ...
+
+
+def tension_bounds(
+    robot: _Bounded, bounds: tuple[Any, Any] | None, *, finite_max: bool = False
+) -> tuple[FloatArray, FloatArray]:
+    """Deprecated: use ``robot.check_tension_bounds(bounds)`` (or :func:`cable_bounds`).
+
+    ``(t_min, t_max)`` as two ``(m,)`` arrays [N]; ``None``: the robot's own bounds.
+    """
+    warnings.warn(
+        "cablekit.validate.tension_bounds is deprecated: use "
+        "robot.check_tension_bounds(bounds, finite_max=...) (CableRobot.check_tension_bounds) "
+        "or cablekit.validate.cable_bounds",
+        DeprecationWarning,
+        stacklevel=2,
+    )
+    return robot.check_tension_bounds(bounds, finite_max=finite_max)

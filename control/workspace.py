@@ -57,7 +57,6 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from cablekit import validate
 from cablekit.arrays import FloatArray, IntArray
 from cablekit.control.cable_forces import PlatformCables
 from cablekit.control.inverse_dynamics import CableModelKind, inverse_dynamics
@@ -567,7 +566,7 @@ def evaluate(
             f"{robot.name}: the workspace needs a platform robot (fixed anchors, every cable "
             "ending on one moving body)"
         )
-    lo, hi = validate.tension_bounds(robot, tension_bounds, finite_max=True)
+    lo, hi = robot.check_tension_bounds(tension_bounds, finite_max=True)
     nv = robot.nv
     vel = _check_box("velocity", velocity, nv)
     acc = _check_box("acceleration", acceleration, nv)

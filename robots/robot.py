@@ -12,6 +12,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from cablekit import validate
 from cablekit.arrays import FloatArray
 from cablekit.errors import ConfigurationError, FrameNotFoundError, GimbalLockError
 from cablekit.robots.spec import Cable, HardwareSpec, RobotKind, check_cables, invalid_gravity
@@ -462,6 +463,22 @@ class CableRobot:
         hi = np.array([c.tension_max for c in self.cables])
         lo.flags.writeable = hi.flags.writeable = False
         return lo, hi
+
+    def check_tension_bounds(
+        self, bounds: tuple[ArrayLike, ArrayLike] | None = None, *, finite_max: bool = False
+    ) -> tuple[FloatArray, FloatArray]:
+        """``(t_min, t_max)`` as two ``(m,)`` arrays [N]; ``None``: :attr:`tension_bounds`.
+
+        Each bound is a number or one per cable; valid: 0 <= t_min <= t_max,
+        t_min finite (and t_max finite with ``finite_max``).
+
+        Raises:
+            TensionBoundsError: Not two numbers or two ``(m,)`` sequences, or a
+                cable whose bounds are not valid (the message names it).
+        """
+        if bounds is None:
+            return self.tension_bounds
+        return validate.cable_bounds(bounds, self.cable_names, self.name, finite_max=finite_max)
 
     def derived(self, key: Hashable, build: Callable[[], _T]) -> _T:
         """A value derived from this robot's model and cables, built on first use.

@@ -155,7 +155,7 @@ def _arm_geometry(robot: CableRobot, qs: FloatArray, hessians: bool) -> _ArmGeom
         cable_hessian = np.matmul(incidence, seg_hess.reshape(n, n_seg, nv * nv)).reshape(
             n, -1, nv, nv
         )
-    model, data = robot.model, robot.data
+    model, data = robot.model, robot.scratch_data()
     lwa = pin.LOCAL_WORLD_ALIGNED
     tool = np.empty((n, 6, nv))
     for k in range(n):
@@ -367,8 +367,7 @@ def _joint_stiffness(
     nv = robot.nv
     k_theta = (tensions @ cable_hessian.reshape(len(tensions), nv * nv)).reshape(nv, nv)
     k_theta += (jacobian.T * cable_stiffness) @ jacobian
-    # Overwrites robot.data, from which the geometry has already been read.
-    k_theta += pin.computeGeneralizedGravityDerivatives(robot.model, robot.data, q)
+    k_theta += pin.computeGeneralizedGravityDerivatives(robot.model, robot.scratch_data(), q)
     if wrench.any():
         k_theta -= _external_term(tool_jacobian, wrench)
     return np.asarray(k_theta)

@@ -478,7 +478,7 @@ def _motion_vertices(
     """Generalized inertial forces ``(n, nv, k)`` at the vertices of the motion boxes."""
     out = []
     nv = robot.nv
-    model, data = robot.model, robot.data
+    model, data = robot.model, robot.scratch_data()
     zero = np.zeros(nv)
     if acceleration is not None:
         lo, hi = (np.broadcast_to(np.asarray(b, dtype=float), (nv,)) for b in acceleration)

@@ -329,8 +329,9 @@ def test_energy_of_the_bodies_is_pinocchios():
     robot = hanging_robot()
     sim = simulate(robot, [0.0, 0.01], [2.0], [0.9], v0=[0.1], cable_model=Elastic(1e5))
     q, v = sim.q[1], sim.v[1]
-    bodies = pin.computeKineticEnergy(robot.model, robot.data, q, v) + pin.computePotentialEnergy(
-        robot.model, robot.data, q
+    data = robot.model.createData()
+    bodies = pin.computeKineticEnergy(robot.model, data, q, v) + pin.computePotentialEnergy(
+        robot.model, data, q
     )
     length = 3.0 - q[0]
     strain = 1e5 * (length * np.log(length / 2.0) - length + 2.0)

@@ -248,9 +248,10 @@ def test_multi_start_finds_the_stable_and_the_unstable_equilibrium():
     # classified by the platform's rotation (Euler angles have several names for one pose:
     # yaw = pitch = pi is roll = pi)
     rotations = []
+    data = robot.model.createData()
     for q in fk.q:
-        pin.forwardKinematics(robot.model, robot.data, q)
-        rotations.append(robot.data.oMi[robot.model.njoints - 1].rotation.copy())
+        pin.forwardKinematics(robot.model, data, q)
+        rotations.append(data.oMi[robot.model.njoints - 1].rotation.copy())
     rotations = np.array(rotations)
     upright = np.abs(rotations - np.eye(3)).max(axis=(1, 2)) < 1e-6
     turned = np.abs(rotations - np.diag([1.0, -1.0, -1.0])).max(axis=(1, 2)) < 1e-6  # about x

@@ -104,9 +104,10 @@ def test_a_quaternion_platform_interpolates_on_the_manifold(cdpr):
     _, q, _, _ = seed_trajectory()
     q = q[:100]
     qs = np.empty((len(q), 7))
+    data = cdpr.model.createData()
     for k, qk in enumerate(q):
-        pin.forwardKinematics(cdpr.model, cdpr.data, qk)
-        qs[k] = pin.SE3ToXYZQUAT(cdpr.data.oMi[cdpr.platform_joint()])
+        pin.forwardKinematics(cdpr.model, data, qk)
+        qs[k] = pin.SE3ToXYZQUAT(data.oMi[cdpr.platform_joint()])
     ident = inverse_dynamics(twin, qs, 0.0, 0.0, "catenary", tol=1e-13)
     assert ident.feasible.all()
     warm = forward_kinematics(twin, ident.unstretched, q0=qs[0], cable_model="catenary")

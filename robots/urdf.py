@@ -214,95 +214,12 @@ def _check_structure(elements: list[_Element], path: Path | None, floating_base:
         tag = elements[0].tag if elements else "nothing"
         raise URDFError(f"root element is <{tag}>, expected <robot>", path, 1)
     root = elements[0]
-    links: dict[str, _Element] = {}
     for el in elements:
         if el.tag in ("origin", "axis"):
             _floats(el, "xyz", 3, path)
             _floats(el, "rpy", 3, path)
-    masses: dict[str, float] = {}
-    for el in root.children:
-        if el.tag != "link":
-            continue
-        name = _unique_name(el, "link", "Pinocchio's world frame", links, path)
-        links[name] = el
-        masses[name] = _link_inertia(el, name, path)
-    if not links:
-        raise URDFError("the robot has no <link>", path, root.line)
-    children: dict[str, str] = {}
-    joints: dict[str, _Element] = {}
-    carried: dict[str, list[tuple[str, str]]] = {}  # parent link -> [(joint, child link)]
-    for joint in (el for el in root.children if el.tag == "joint"):
-        name = _unique_name(joint, "joint", "Pinocchio's world joint", joints, path)
-        kind = joint.attrs.get("type", "")
-        if name in links:
-            raise URDFError(
-                f"joint {name!r} has the name of link {name!r} (line {links[name].line}); "
-                "Pinocchio needs every link and joint name to be unique",
-                path,
-                joint.line,
-            )
-        if floating_base and name == FREE_FLYER:
-            raise URDFError(
-                f"joint {name!r} has the name of the floating base's free-flyer joint; rename "
-                "the joint, or load without floating_base",
-                path,
-                joint.line,
-            )
-        joints[name] = joint
-        if kind not in _JOINT_TYPES:
-            raise URDFError(
-                f"joint {name!r} has type {kind!r}; valid types: {', '.join(_JOINT_TYPES)}",
-                path,
-                joint.line,
-            )
-        sub = {el.tag: el for el in reversed(joint.children)}
-        for role in ("parent", "child"):
-            if role not in sub or not sub[role].attrs.get("link"):
-                raise URDFError(f"joint {name!r} has no <{role} link=...>", path, joint.line)
-            link = sub[role].attrs["link"]
-            if link not in links:
-                raise URDFError(
-                    f"joint {name!r}: {role} link {link!r} is not defined; "
-                    f"links: {', '.join(sorted(links)[:10])}",
-                    path,
-                    sub[role].line,
-                )
-        child = sub["child"].attrs["link"]
-        if child in children:
-            raise URDFError(
-                f"link {child!r} is the child of two joints ({children[child]!r}, {name!r})",
-                path,
-                joint.line,
-            )
-        children[child] = name
-        carried.setdefault(sub["parent"].attrs["link"], []).append((name, child))
-        axis = sub.get("axis")
-        if kind in _AXIS_TYPES and axis is not None:
-            xyz = _floats(axis, "xyz", 3, path)
-            if xyz is not None and not any(xyz):
-                raise URDFError(
-                    f"joint {name!r}: <axis xyz={axis.attrs['xyz']!r}> is zero; "
-                    "valid: a non-zero direction",
-                    path,
-                    axis.line,
-                )
-        if kind in ("revolute", "prismatic"):
-            limit = sub.get("limit")
-            if limit is None:
-                raise URDFError(
-                    f"joint {name!r} is {kind} but has no <limit lower= upper= effort= velocity=>",
-                    path,
-                    joint.line,
-                )
-            for key in ("lower", "upper", "effort", "velocity"):
-                if key in limit.attrs:
-                    _floats(limit, key, 1, path)
-            lower = float(limit.attrs.get("lower", 0.0))
-            upper = float(limit.attrs.get("upper", 0.0))
-            if lower > upper:
-                raise URDFError(
-                    f"joint {name!r}: limit lower = {lower} > upper = {upper}", path, limit.line
-                )
+    links, masses = _check_links(root, path)
+    joints, children, carried = _check_joints(root, links, path, floating_base)
     roots = [name for name in links if name not in children]
     if len(roots) != 1:
         raise URDFError(
@@ -326,6 +243,117 @@ def _check_structure(elements: list[_Element], path: Path | None, floating_base:
             "no moving joint: nq = 0; a cable robot needs at least one", path, root.line
         )
     _check_moved_mass(order, carried, masses, joints, path, floating_base)
+
+
+def _check_links(root: _Element, path: Path | None) -> tuple[dict[str, _Element], dict[str, float]]:
+    """Every ``<link>`` by name, and its mass [kg]; at least one."""
+    links: dict[str, _Element] = {}
+    masses: dict[str, float] = {}
+    for el in root.children:
+        if el.tag != "link":
+            continue
+        name = _unique_name(el, "link", "Pinocchio's world frame", links, path)
+        links[name] = el
+        masses[name] = _link_inertia(el, name, path)
+    if not links:
+        raise URDFError("the robot has no <link>", path, root.line)
+    return links, masses
+
+
+def _check_joints(
+    root: _Element, links: dict[str, _Element], path: Path | None, floating_base: bool
+) -> tuple[dict[str, _Element], dict[str, str], dict[str, list[tuple[str, str]]]]:
+    """Every ``<joint>`` by name, the joint of each child link, the joints below each link."""
+    children: dict[str, str] = {}
+    joints: dict[str, _Element] = {}
+    carried: dict[str, list[tuple[str, str]]] = {}  # parent link -> [(joint, child link)]
+    for joint in (el for el in root.children if el.tag == "joint"):
+        name = _unique_name(joint, "joint", "Pinocchio's world joint", joints, path)
+        if name in links:
+            raise URDFError(
+                f"joint {name!r} has the name of link {name!r} (line {links[name].line}); "
+                "Pinocchio needs every link and joint name to be unique",
+                path,
+                joint.line,
+            )
+        if floating_base and name == FREE_FLYER:
+            raise URDFError(
+                f"joint {name!r} has the name of the floating base's free-flyer joint; rename "
+                "the joint, or load without floating_base",
+                path,
+                joint.line,
+            )
+        joints[name] = joint
+        parent, child = _check_joint(joint, name, links, path)
+        if child in children:
+            raise URDFError(
+                f"link {child!r} is the child of two joints ({children[child]!r}, {name!r})",
+                path,
+                joint.line,
+            )
+        children[child] = name
+        carried.setdefault(parent, []).append((name, child))
+        _check_joint_motion(joint, name, path)
+    return joints, children, carried
+
+
+def _check_joint(
+    joint: _Element, name: str, links: dict[str, _Element], path: Path | None
+) -> tuple[str, str]:
+    """A joint's type and its parent and child links, which must exist; ``(parent, child)``."""
+    kind = joint.attrs.get("type", "")
+    if kind not in _JOINT_TYPES:
+        raise URDFError(
+            f"joint {name!r} has type {kind!r}; valid types: {', '.join(_JOINT_TYPES)}",
+            path,
+            joint.line,
+        )
+    sub = {el.tag: el for el in reversed(joint.children)}
+    for role in ("parent", "child"):
+        if role not in sub or not sub[role].attrs.get("link"):
+            raise URDFError(f"joint {name!r} has no <{role} link=...>", path, joint.line)
+        link = sub[role].attrs["link"]
+        if link not in links:
+            raise URDFError(
+                f"joint {name!r}: {role} link {link!r} is not defined; "
+                f"links: {', '.join(sorted(links)[:10])}",
+                path,
+                sub[role].line,
+            )
+    return sub["parent"].attrs["link"], sub["child"].attrs["link"]
+
+
+def _check_joint_motion(joint: _Element, name: str, path: Path | None) -> None:
+    """A joint's axis (non-zero) and, for a revolute or prismatic one, its limits."""
+    kind = joint.attrs["type"]
+    sub = {el.tag: el for el in reversed(joint.children)}
+    axis = sub.get("axis")
+    if kind in _AXIS_TYPES and axis is not None:
+        xyz = _floats(axis, "xyz", 3, path)
+        if xyz is not None and not any(xyz):
+            raise URDFError(
+                f"joint {name!r}: <axis xyz={axis.attrs['xyz']!r}> is zero; "
+                "valid: a non-zero direction",
+                path,
+                axis.line,
+            )
+    if kind in ("revolute", "prismatic"):
+        limit = sub.get("limit")
+        if limit is None:
+            raise URDFError(
+                f"joint {name!r} is {kind} but has no <limit lower= upper= effort= velocity=>",
+                path,
+                joint.line,
+            )
+        for key in ("lower", "upper", "effort", "velocity"):
+            if key in limit.attrs:
+                _floats(limit, key, 1, path)
+        lower = float(limit.attrs.get("lower", 0.0))
+        upper = float(limit.attrs.get("upper", 0.0))
+        if lower > upper:
+            raise URDFError(
+                f"joint {name!r}: limit lower = {lower} > upper = {upper}", path, limit.line
+            )
 
 
 def _tree_order(root: str, carried: dict[str, list[tuple[str, str]]]) -> list[str]:

@@ -8,7 +8,7 @@ import pytest
 from cablekit.errors import CatenaryError
 from cablekit.kinematics.cables import Catenary, catenary_shape
 from cablekit.kinematics.cables import catenary as catenary_module
-from cablekit.kinematics.cables.catenary import catenary_from_chord_tension
+from cablekit.kinematics.cables.catenary import catenary_from_chord_tension, irvine
 from cablekit.robots.spec import Cable
 
 W = 3.7  # [N/m], the seed's cable
@@ -178,7 +178,7 @@ def test_minimum_parameter_is_the_slack_limit():
 
 def test_elastic_non_convergence_is_an_invalid_entry(monkeypatch):
     span, rise = np.array([80.0, 50.0]), np.array([30.0, 10.0])
-    monkeypatch.setattr(catenary_module, "NEWTON_ITERATIONS", 1)
+    monkeypatch.setattr(irvine, "NEWTON_ITERATIONS", 1)  # the chord-tension solve
     _, _, valid = catenary_from_chord_tension(span, rise, W, [2.8e4, math.inf], 2e3)
     np.testing.assert_array_equal(valid, [False, True])  # an inextensible entry starts exact
     model = Catenary([W, W], [2.8e4, math.inf])

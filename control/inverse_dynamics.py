@@ -308,11 +308,8 @@ def inverse_dynamics(
         CableModelError: An unknown cable model name (lists the valid ones).
         TensionBoundsError: Bounds with t_min > t_max or NaN.
     """
-    # the defaults are valid: a control loop's call skips their checks
-    if tol is not CATENARY_TOL:
-        tol = validate.tolerance("tol", tol)
-    if max_iterations is not MAX_ITERATIONS:
-        max_iterations = validate.iterations("max_iterations", max_iterations, minimum=0)
+    tol = validate.tolerance("tol", tol)
+    max_iterations = validate.iterations("max_iterations", max_iterations, minimum=0)
     model = _resolve_model(robot, cable_model)
     previous = start if isinstance(start, InverseDynamicsResult) else None
     square = robot.is_platform and robot.num_cables == robot.nv
@@ -424,9 +421,8 @@ def _solve_model(
 ) -> InverseDynamicsResult:
     """The cable model's solution from the straight-line one (``t_lin``)."""
     n, m = len(tau), robot.num_cables
-    if model.linear and isinstance(model, Straight):
+    if model.linear:
         per_span = model if cables.span_cable is None else model.for_spans(cables.span_cable)
-        assert isinstance(per_span, Straight)
         state = per_span.scaled(unit, cables.span_parameters(t_lin))
         out = _finish(
             robot, model, cables, tau, scale, t_lin, ok_lin, why_lin, np.zeros(n, int), state
@@ -471,12 +467,6 @@ def _one_pose(
     the cable model is evaluated at fixed end points (``model.at``): for a
     handful of cables numpy's per-call overhead is most of the cost.
     """
-    # a straight model whose forces are t u: the linear solve is the answer
-    straight = (
-        model if isinstance(model, Straight) and type(model).scaled is Straight.scaled else None
-    )
-    if straight is None and model.linear:
-        return None  # a linear model of its own: the batched path knows it
     A, B, lever, jt = pose
     tau = pin.rnea(robot.model, robot.data, q, v, a)
     m = len(A)
@@ -484,8 +474,9 @@ def _one_pose(
     length = np.sqrt(np.einsum("mk,mk->m", d, d))
     norm = math.sqrt(float(tau.dot(tau))) or 1.0
     los, his = lo.tolist(), hi.tolist()
-    if straight is not None:
-        u = d / length[:, None]
+    if model.linear:  # forces t u: the linear solve is the answer
+        unit = _STRAIGHT.state(A, B, 1.0)
+        u = unit.force
         skew = cross_matrices(lever)  # [lever_i]x
         Wc = np.empty((6, m))  # the wrench matrix
         Wc[:3] = u.T
@@ -498,11 +489,15 @@ def _one_pose(
         err = math.sqrt(float(r.dot(r)))
         if not err <= LINEAR_TOL * norm:
             return None
-        if not all(low <= x <= high for x, low, high in zip(t.tolist(), los, his)):
+        state = model.scaled(unit, t)
+        tension, anchor_tension = state.tension, state.anchor_tension
+        if not all(
+            low <= x <= high and low <= y <= high
+            for x, y, low, high in zip(tension.tolist(), anchor_tension.tolist(), los, his)
+        ):
             return None
-        horizontal = t * np.hypot(u[:, 0], u[:, 1])
-        tension = anchor_tension = p = t_first = t
-        lengths, unstretched = length, straight.unstretched(length, t)
+        horizontal, lengths, unstretched = state.horizontal, state.length, state.unstretched
+        p = t_first = t
         iterations = 0
         wrench = Wc.dot(t)
     else:

@@ -15,6 +15,10 @@ Models are registered by name in :data:`CABLE_MODELS`;
 and add the class to :data:`CABLE_MODELS` (or :func:`register`). A model
 whose state has per-pose work may also override ``at`` (a
 :class:`CablesAt`: the model at fixed end points, what one-pose solvers call).
+Solvers dispatch on what a model declares: ``linear = True`` with
+:meth:`~CableModel.scaled` (forces proportional to the parameter: one linear
+solve), ``holds = True`` with :meth:`~CableModel.held` (a force law for held
+cables, what forward kinematics and simulation need).
 
 ``state`` never raises for a per-sample numerical problem (a non-converged
 solve, a degenerate span): those entries get ``valid = False`` and NaN
@@ -178,8 +182,12 @@ class CableModel(ABC):
     #: between two points; a straight cable may wrap through many frames).
     multi_span: ClassVar[bool] = True
     #: True when the forces are the parameter times directions that do not
-    #: depend on it (straight and elastic cables): one linear solve suffices.
+    #: depend on it (straight and elastic cables): one linear solve suffices,
+    #: and the model implements :meth:`scaled`.
     linear: ClassVar[bool] = False
+    #: True when the model has a force law for held cables (it implements
+    #: :meth:`held`: elastic cables, catenaries).
+    holds: ClassVar[bool] = False
 
     @classmethod
     @abstractmethod
@@ -238,8 +246,24 @@ class CableModel(ABC):
         """
         raise CableModelError(
             self.name,
-            [k for k, c in CABLE_MODELS.items() if c.held is not CableModel.held],
+            [k for k, c in CABLE_MODELS.items() if c.holds],
             what="cable model with a force law for held cables (unstretched lengths)",
+        )
+
+    def scaled(self, unit: CableState, parameter: ArrayLike) -> CableState:
+        """The state at ``parameter`` ``(..., m)`` from the state at parameter 1 (same ends).
+
+        What a :attr:`linear` model implements: its forces are the parameter
+        times the unit state's. ``unit`` must be a state of this model at
+        parameter 1.
+
+        Raises:
+            CableModelError: The model is not linear.
+        """
+        raise CableModelError(
+            self.name,
+            [k for k, c in CABLE_MODELS.items() if c.linear],
+            what="linear cable model (forces proportional to the parameter)",
         )
 
     def weight_share(self, anchor: ArrayLike, attach: ArrayLike) -> FloatArray:

@@ -122,6 +122,7 @@ class Elastic(Straight):
     """
 
     name = "elastic"
+    holds = True
 
     def __init__(
         self,

@@ -130,3 +130,18 @@ def test_platform_wrench_derivative_matches_finite_differences(name, model, stre
     F = hw.state.force[0]
     np.testing.assert_allclose(hw.wrench[0, :3], F.sum(0), rtol=1e-12)
     np.testing.assert_allclose(hw.wrench[0, 3:], np.cross(geo.lever[0], F).sum(0), rtol=1e-12)
+
+
+def test_models_declare_what_they_can_do():
+    """Solvers dispatch on ``holds`` and ``linear``, never on the model's class."""
+    from cablekit.kinematics.cables import CABLE_MODELS, Catenary, Elastic, Straight
+
+    assert Elastic.holds and Catenary.holds and not Straight.holds
+    assert Straight.linear and Elastic.linear and not Catenary.linear
+    with pytest.raises(CableModelError, match=r"'straight' is not a cable model with a force law"):
+        Straight().held(np.ones((1, 3)), np.zeros((1, 3)), [1.0])
+    with pytest.raises(
+        CableModelError, match=r"'catenary' is not a linear cable model.*'straight'"
+    ):
+        Catenary([3.7]).scaled(Straight().state(np.ones((1, 3)), np.zeros((1, 3)), 1.0), 1.0)
+    assert sorted(k for k, c in CABLE_MODELS.items() if c.holds) == ["catenary", "elastic"]

@@ -56,6 +56,7 @@ class Catenary(CableModel):
 
     name = "catenary"
     multi_span = False
+    holds = True
 
     def __init__(
         self,

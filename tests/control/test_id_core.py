@@ -424,7 +424,7 @@ def test_property_verdicts_are_per_sample_and_match_an_lp(name, seed, lo, width)
 def test_chunks_do_not_change_the_answers(cogiro, monkeypatch):
     import importlib
 
-    module = importlib.import_module("cablekit.control.inverse_dynamics")
+    module = importlib.import_module("cablekit.control.dynamics.limits")
     rng = np.random.default_rng(8)
     q = np.column_stack([rng.uniform(-6, 6, 30), rng.uniform(-4.5, 4.5, 30), rng.uniform(0.3, 4.8, 30),
                          np.zeros((30, 3))])  # fmt: skip

@@ -21,7 +21,7 @@ import pinocchio as pin
 from cablekit.arrays import FloatArray
 from cablekit.control.cable_forces import cross_matrices
 from cablekit.control.dynamics.limits import LINEAR_TOL
-from cablekit.control.dynamics.linear import _STRAIGHT, _solve_small
+from cablekit.control.dynamics.linear import _solve_small
 from cablekit.control.dynamics.newton import _damped
 from cablekit.control.dynamics.result import InverseDynamicsResult
 from cablekit.kinematics.cables import CableEnds, CableModel, CablesAt, CableState
@@ -104,20 +104,21 @@ def _within(
     tension: FloatArray, anchor_tension: FloatArray, lo: FloatArray, hi: FloatArray
 ) -> bool:
     """True when both ends' tensions are within the bounds (no tolerance: the fast verdict)."""
-    return all(
-        low <= x <= high and low <= y <= high
-        for x, y, low, high in zip(
-            tension.tolist(), anchor_tension.tolist(), lo.tolist(), hi.tolist()
-        )
-    )
+    bounds = list(zip(lo.tolist(), hi.tolist()))
+    if not all(low <= x <= high for x, (low, high) in zip(tension.tolist(), bounds)):
+        return False
+    if anchor_tension is tension:  # one tension along the cable
+        return True
+    return all(low <= y <= high for y, (low, high) in zip(anchor_tension.tolist(), bounds))
 
 
 def _linear(model: CableModel, pose: _Pose, lo: FloatArray, hi: FloatArray) -> _Solved | None:
     """A linear model's tensions: one solve of the wrench balance."""
     A, B, lever, jt, tau, norm = pose
     m = len(A)
-    unit = _STRAIGHT.state(A, B, 1.0)
-    u = unit.force
+    d = A - B
+    length = np.sqrt(np.einsum("mk,mk->m", d, d))
+    u = d / length[:, None]
     skew = cross_matrices(lever)  # [lever_i]x
     Wc = np.empty((6, m))  # the wrench matrix
     Wc[:3] = u.T
@@ -130,14 +131,10 @@ def _linear(model: CableModel, pose: _Pose, lo: FloatArray, hi: FloatArray) -> _
     err = math.sqrt(float(r.dot(r)))
     if not err <= LINEAR_TOL * norm:
         return None
-    state = model.scaled(unit, t)
+    state = model.scaled(_unit_state(u, length), t)
     if not _within(state.tension, state.anchor_tension, lo, hi):
         return None
-    ends = CableEnds(
-        state.force, state.anchor_force, state.tension, state.anchor_tension, state.horizontal,
-        state.length, state.unstretched, state.valid,
-    )  # fmt: skip
-    return _Solved(ends, err, 0, t, Wc.dot(t), t, t)
+    return _Solved(state, err, 0, t, Wc.dot(t), t, t)
 
 
 def _nonlinear(
@@ -251,3 +248,16 @@ def _newton(
             return None
         p = new
     return None
+
+
+def _unit_state(u: FloatArray, length: FloatArray) -> CableState:
+    """The straight cables' state at unit tension from their directions ``u`` and lengths [m].
+
+    ``Straight().state(A, B, 1.0)`` of cables whose lengths are > 0, in fewer
+    operations (a NaN direction makes the solve above fail first).
+    """
+    ones = np.empty(len(length))
+    ones.fill(1.0)
+    neg = -u
+    horizontal = np.hypot(u[:, 0], u[:, 1])
+    return CableState(u, u, neg, neg, ones, ones, horizontal, length, length, ones, ones, ones > 0)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -76,8 +78,10 @@ def inverse_dynamics(
         CableModelError: An unknown cable model name (lists the valid ones).
         TensionBoundsError: Bounds with t_min > t_max or NaN.
     """
-    tol = validate.tolerance("tol", tol)
-    max_iterations = validate.iterations("max_iterations", max_iterations, minimum=0)
+    if not (type(tol) is float and 0.0 < tol < math.inf):  # a valid float passes as it is
+        tol = validate.tolerance("tol", tol)
+    if not (type(max_iterations) is int and 0 <= max_iterations <= 10_000_000):  # its maximum
+        max_iterations = validate.iterations("max_iterations", max_iterations, minimum=0)
     model = _resolve_model(robot, cable_model)
     previous = start if isinstance(start, InverseDynamicsResult) else None
     square = robot.is_platform and robot.num_cables == robot.nv

@@ -76,13 +76,18 @@ class Straight(CableModel):
         if t.shape != unit.length.shape:
             t = np.broadcast_to(t, unit.length.shape)
         force = t[..., None] * unit.dforce
-        return unit._replace(
+        return CableState(
             force=force,
+            dforce=unit.dforce,
             anchor_force=-force,
+            danchor_force=unit.danchor_force,
             tension=t,
             anchor_tension=t,
             horizontal=t * unit.horizontal,
+            length=unit.length,
             unstretched=self.unstretched(unit.length, t),
+            dtension=unit.dtension,
+            danchor_tension=unit.danchor_tension,
             valid=unit.valid & np.isfinite(t),
         )
 

@@ -2,6 +2,7 @@
 
 from cablekit.kinematics.cable_space import (
     ARM8_ACTUATION,
+    ARM_LIMITS,
     Actuation,
     ArmMove,
     CableSpaceTrajectory,
@@ -30,6 +31,7 @@ from cablekit.kinematics.ik import (
     solve_ik,
     solve_ik_gradient_projection,
 )
+from cablekit.kinematics.limits import TrajectoryLimits
 from cablekit.kinematics.polynomial import PolynomialStream, polynomial_s_curve
 from cablekit.kinematics.scurve import SCurvePlan, Trajectory, plan_s_curve, s_curve
 from cablekit.kinematics.streaming import SCurveInput, SCurveOutput, SCurveStream, StreamStatus
@@ -46,6 +48,7 @@ __all__ = [
     "elastic_catenary_from_h",
     "inelastic_catenary",
     "ARM8_ACTUATION",
+    "ARM_LIMITS",
     "Actuation",
     "ArmMove",
     "CableSpaceTrajectory",
@@ -57,6 +60,7 @@ __all__ = [
     "SCurveStream",
     "StreamStatus",
     "Trajectory",
+    "TrajectoryLimits",
     "check_motor_limits",
     "joint_to_cable",
     "plan_arm_move",

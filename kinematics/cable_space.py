@@ -1,6 +1,7 @@
 """Joint-space moves mapped to cable lengths and to the motors that wind them.
 
-Seed 002, Figs. 8, 9 and 12: an arm move ``q(t)`` gives every cable a length
+After Figs. 8, 9 and 12 of the specification of the variable-stiffness
+hyper-redundant cable-driven arm (arm8's source): an arm move ``q(t)`` gives every cable a length
 ``l_i(q(t))`` (straight segments through its disc holes,
 :meth:`CableRobot.cable_lengths`) and a speed ``dl_i/dt = J_l(q) qdot``.
 Each cable is wound by a lead screw driven by a geared motor (arm8: DJI
@@ -18,7 +19,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -27,6 +28,7 @@ from cablekit import validate
 from cablekit.arrays import FloatArray
 from cablekit.errors import TrajectoryError
 from cablekit.kinematics.ik import check_joint_limits
+from cablekit.kinematics.limits import TrajectoryLimits, resolve_limits
 from cablekit.kinematics.scurve import (
     SCurvePlan,
     Trajectory,
@@ -39,6 +41,7 @@ from cablekit.robots import CableRobot
 
 __all__ = [
     "ARM8_ACTUATION",
+    "ARM_LIMITS",
     "Actuation",
     "ArmMove",
     "CableSpaceTrajectory",
@@ -83,8 +86,11 @@ class Actuation(NamedTuple):
         return self.max_output_rpm * self.lead / 60.0
 
 
-#: arm8 drives (DESIGN.md section 5): M2006 P36, 36:1, 1 mm lead, 416 rpm at the output.
+#: arm8 drives: DJI M2006 P36, 36:1, 1 mm lead, 416 rpm at the output.
 ARM8_ACTUATION = Actuation()
+#: Default cable limits of :func:`plan_arm_move` [m/s, m/s^2, m/s^3]: the arm's
+#: 4 mm/s, 10 mm/s^2 and 100 mm/s^3.
+ARM_LIMITS = TrajectoryLimits(v_max=4e-3, a_max=1e-2, j_max=1e-1)
 
 
 class CableSpaceTrajectory(NamedTuple):
@@ -228,13 +234,15 @@ def plan_arm_move(
     robot: CableRobot,
     q0: ArrayLike,
     q1: ArrayLike,
-    v_max: float = 4e-3,
-    a_max: float = 1e-2,
-    j_max: float = 1e-1,
+    v_max: float | None = None,
+    a_max: float | None = None,
+    j_max: float | None = None,
     dt: float = 1e-3,
     a_max_dec: float | None = None,
     j_max_dec: float | None = None,
     actuation: Actuation = ARM8_ACTUATION,
+    *,
+    limits: TrajectoryLimits | None = None,
 ) -> ArmMove:
     """Plan ``q0 -> q1`` along a joint-space line, timed by the cables' limits.
 
@@ -251,13 +259,17 @@ def plan_arm_move(
         robot: The cable robot.
         q0: Start configuration [rad], ``(nq,)``.
         q1: End configuration [rad], ``(nq,)``.
-        v_max: Cable speed limit [m/s] (seed: 4 mm/s).
-        a_max: Cable acceleration limit [m/s^2].
-        j_max: Cable jerk limit [m/s^3].
+        v_max: Cable speed limit [m/s]; ``None`` -> 4 mm/s (the arm's
+            specification), or from ``limits``.
+        a_max: Cable acceleration limit [m/s^2]; ``None`` -> 10 mm/s^2.
+        j_max: Cable jerk limit [m/s^3]; ``None`` -> 100 mm/s^3.
         dt: Sample period [s].
         a_max_dec: Cable deceleration limit [m/s^2]; ``None`` -> ``a_max``.
         j_max_dec: Cable jerk limit while decelerating [m/s^3]; ``None`` -> ``j_max``.
         actuation: The drives, for motor angles, speeds and the speed check.
+        limits: The cables' limits as one value (numbers, common to every
+            cable), instead of the keywords ``v_max`` ... ``j_max_dec``;
+            ``None`` and no keywords: :data:`ARM_LIMITS`.
 
     Returns:
         The move, with the limiting cable and the motor check.
@@ -267,52 +279,88 @@ def plan_arm_move(
             outside the joint limits (the message names the joint, its value
             and its limits).
         TrajectoryError: a limit or ``dt`` that is not a finite number > 0,
-            ``dt`` longer than the move, a platform robot (not an arm).
+            ``dt`` longer than the move, a platform robot (not an arm), or
+            both ``limits`` and keyword limits.
         WorkTooLargeError: the estimated samples (duration / dt, times the
             values per sample for the memory) exceed :data:`MAX_MOVE_SAMPLES`
             or 1 GB (:data:`cablekit.validate.MAX_WORK_BYTES`); the message
             gives the estimate and its memory. Checked before any allocation.
     """
-    from scipy.interpolate import CubicSpline
-
     ctx = "plan_arm_move"
+    _check_arm(robot, ctx)
+    qa = check_joint_limits(robot, q0, "q0")[0]
+    qb = check_joint_limits(robot, q1, "q1")[0]
+    keywords = {"v_max": v_max, "a_max": a_max, "j_max": j_max}
+    keywords |= {"a_max_dec": a_max_dec, "j_max_dec": j_max_dec}
+    cable_limits = _arm_limits(limits, keywords, ctx)
+    dt = validate.positive("dt", dt, "s", error=TrajectoryError)
+    path = _CablePath.along(robot, qa, qb)
+    _check_move_work(robot, path.reach, cable_limits.scalars(ctx, "m"), dt)
+    timing = _retime(robot, path, cable_limits, dt, ctx)
+    return _arm_move(robot, qa, qb, timing, actuation)
+
+
+def _arm_limits(
+    limits: TrajectoryLimits | None, keywords: dict[str, float | None], context: str
+) -> TrajectoryLimits:
+    """The cable limits of the call: ``limits``, the keywords, or :data:`ARM_LIMITS`."""
+    if limits is None:
+        for name, default in zip(("v_max", "a_max", "j_max"), ARM_LIMITS.scalars()):
+            if keywords[name] is None:
+                keywords[name] = default
+    resolved = resolve_limits(limits, dict(keywords), context, unit="m")
+    resolved.scalars(context, "m")  # one limit for every cable
+    return resolved
+
+
+def _check_arm(robot: CableRobot, context: str) -> None:
+    """Refuse a platform robot: its cables are not wound by the arm's lead-screw drives."""
     if robot.is_platform:
         raise TrajectoryError(
             "robot",
             robot.name,
             "a cable-driven serial arm (its cables wound by lead-screw drives); "
             f"{robot.name!r} is a platform robot: plan its cable lengths with s_curve",
-            ctx,
+            context,
         )
-    qa = check_joint_limits(robot, q0, "q0")[0]
-    qb = check_joint_limits(robot, q1, "q1")[0]
-    delta = qb - qa
-    limits = tuple(
-        validate.positive(name, value, unit, error=TrajectoryError)
-        for name, value, unit in (
-            ("v_max", v_max, "m/s"),
-            ("a_max", a_max, "m/s^2"),
-            ("j_max", j_max, "m/s^3"),
-            ("a_max_dec", a_max if a_max_dec is None else a_max_dec, "m/s^2"),
-            ("j_max_dec", j_max if j_max_dec is None else j_max_dec, "m/s^3"),
-        )
-    )
-    dt = validate.positive("dt", dt, "s", error=TrajectoryError)
-    s_grid = np.linspace(0.0, 1.0, PATH_SAMPLES)
-    table = _hold_still_cables(robot.cable_lengths(qa + s_grid[:, None] * delta))
-    slope = CubicSpline(s_grid, table, axis=0).derivative()  # dl/ds [m]
-    # Distance of the shape for the fastest cable: its speed is g sdot.
-    g = float(np.abs(slope(s_grid)).max())
-    _check_move_work(robot, g, limits, dt)
+
+
+class _CablePath(NamedTuple):
+    """The cable lengths along the joint-space line ``q(s) = q0 + s (q1 - q0)``.
+
+    Attributes:
+        slope: Spline of ``dl/ds`` [m] over ``s`` in [0, 1], ``(m,)`` per point.
+        reach: Largest ``|dl/ds|`` on the tabulated points [m]: the distance of
+            the unit shape for the fastest cable (its speed is ``reach sdot``).
+    """
+
+    slope: Any
+    reach: float
+
+    @classmethod
+    def along(cls, robot: CableRobot, qa: FloatArray, qb: FloatArray) -> _CablePath:
+        from scipy.interpolate import CubicSpline
+
+        s_grid = np.linspace(0.0, 1.0, PATH_SAMPLES)
+        table = _hold_still_cables(robot.cable_lengths(qa + s_grid[:, None] * (qb - qa)))
+        slope = CubicSpline(s_grid, table, axis=0).derivative()  # dl/ds [m]
+        return cls(slope, float(np.abs(slope(s_grid)).max()))
+
+
+def _retime(
+    robot: CableRobot, path: _CablePath, limits: TrajectoryLimits, dt: float, context: str
+) -> _Timing:
+    """Scale the shape's limits until the most loaded cable sits at its limit, none above."""
+    bounds = limits.scalars(context, "m")
+    g = path.reach
     scale = 1.0
     best: _Timing | None = None
     for _ in range(MAX_RETIMING):
-        v, a, j, a_d, j_d = (scale * x for x in limits)
-        plan = plan_s_curve(g, v, a, j, dt, a_d, j_d)
+        plan = plan_s_curve(g, dt=dt, limits=limits.scaled(scale))
         _check_work(robot, plan.num_samples)
         shape = unit_profile(plan)
-        velocity = slope(shape[0]) * shape[1][:, None]
-        ratio = _limit_ratios(velocity, dt, plan.decel_start, limits)
+        velocity = path.slope(shape[0]) * shape[1][:, None]
+        ratio = _limit_ratios(velocity, dt, plan.decel_start, bounds)
         over = float(ratio.max(initial=0.0))
         if over <= 1.0 + 1e-9:
             best = _Timing(plan, shape, velocity, ratio)
@@ -320,8 +368,17 @@ def plan_arm_move(
             break
         scale /= over
     if best is None:  # pragma: no cover - the re-timing converges in 2-3 rounds
-        raise TrajectoryError("limits", limits, "limits the re-timing can satisfy")
-    plan, (s, sd, sdd, sddd), velocity, ratio = best
+        raise TrajectoryError("limits", bounds, "limits the re-timing can satisfy")
+    return best
+
+
+def _arm_move(
+    robot: CableRobot, qa: FloatArray, qb: FloatArray, timing: _Timing, actuation: Actuation
+) -> ArmMove:
+    """The joint and cable profiles of a timed move, its peaks and its motor check."""
+    plan, (s, sd, sdd, sddd), velocity, ratio = timing
+    dt = plan.dt
+    delta = qb - qa
     t = sample_times(plan.num_samples, dt)
     q = qa + s[:, None] * delta
     q[s == 1.0] = qb  # exactly on target (qa + (qb - qa) may differ from qb by an ulp)

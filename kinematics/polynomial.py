@@ -1,8 +1,9 @@
-"""The 7-segment polynomial S-curve (seed 002 eq. 10), the baseline of the convolution planner.
+"""The 7-segment polynomial S-curve (eq. 10), the baseline of the convolution planner.
 
 Jerk is piecewise constant over seven phases, ``+J, 0, -J`` (acceleration),
 ``0`` (cruise), ``-J_dec, 0, +J_dec`` (deceleration); velocity, acceleration
-and position are the polynomials of seed eq. (10) and their integrals,
+and position are the polynomials of eq. (10) of the arm's specification (see
+:mod:`cablekit.kinematics.scurve`) and their integrals,
 evaluated in continuous time at the sample instants. The phase durations
 are the continuous time-optimal ones (the same as
 :func:`cablekit.kinematics.s_curve` before its rounding to whole samples),
@@ -20,8 +21,10 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike
 
+from cablekit.arrays import FloatArray
 from cablekit.errors import TrajectoryError
-from cablekit.kinematics.scurve import FloatArray, Trajectory, optimal_move, sample_times
+from cablekit.kinematics.limits import TrajectoryLimits
+from cablekit.kinematics.scurve import Trajectory, optimal_move, sample_times
 from cablekit.kinematics.streaming import SCurveInput, SCurveOutput, StreamStatus
 
 __all__ = ["PolynomialPlan", "PolynomialStream", "plan_polynomial", "polynomial_s_curve"]
@@ -49,19 +52,21 @@ class PolynomialPlan(NamedTuple):
 
 def plan_polynomial(
     distance: ArrayLike,
-    v_max: ArrayLike,
-    a_max: ArrayLike,
-    j_max: ArrayLike,
+    v_max: ArrayLike | None = None,
+    a_max: ArrayLike | None = None,
+    j_max: ArrayLike | None = None,
     dt: float = 1e-3,
     a_max_dec: ArrayLike | None = None,
     j_max_dec: ArrayLike | None = None,
+    *,
+    limits: TrajectoryLimits | None = None,
 ) -> PolynomialPlan:
     """Phase times and boundary states of the time-optimal 7-segment profile.
 
     Raises:
         TrajectoryError: as :func:`cablekit.kinematics.plan_s_curve`.
     """
-    move = optimal_move(distance, v_max, a_max, j_max, dt, a_max_dec, j_max_dec)
+    move = optimal_move(distance, v_max, a_max, j_max, dt, a_max_dec, j_max_dec, limits=limits)
     starts = np.zeros(8)
     jerk = np.zeros(7)
     states = np.zeros((7, 3))
@@ -117,12 +122,14 @@ def _evaluate(plan: PolynomialPlan, t: FloatArray) -> tuple[FloatArray, ...]:
 
 def polynomial_s_curve(
     distance: ArrayLike,
-    v_max: ArrayLike,
-    a_max: ArrayLike,
-    j_max: ArrayLike,
+    v_max: ArrayLike | None = None,
+    a_max: ArrayLike | None = None,
+    j_max: ArrayLike | None = None,
     dt: float = 1e-3,
     a_max_dec: ArrayLike | None = None,
     j_max_dec: ArrayLike | None = None,
+    *,
+    limits: TrajectoryLimits | None = None,
 ) -> Trajectory:
     """7-segment polynomial rest-to-rest move, the interface of :func:`s_curve`.
 
@@ -134,12 +141,13 @@ def polynomial_s_curve(
         dt: Sample period [s].
         a_max_dec: Deceleration limit [u/s^2]; ``None`` -> ``a_max``.
         j_max_dec: Jerk limit while decelerating [u/s^3]; ``None`` -> ``j_max``.
+        limits: The five limits as one value, instead of the keywords.
 
     Returns:
         Samples at ``k dt`` of the continuous profile; the last sample is the
         first at or after the end (at rest, ``p == distance``).
     """
-    plan = plan_polynomial(distance, v_max, a_max, j_max, dt, a_max_dec, j_max_dec)
+    plan = plan_polynomial(distance, v_max, a_max, j_max, dt, a_max_dec, j_max_dec, limits=limits)
     t = sample_times(plan.num_samples, plan.dt)
     s, v, a, j = _evaluate(plan, t)
     d = np.asarray(distance, dtype=float)
@@ -160,7 +168,14 @@ class PolynomialStream:
     def __init__(self, inp: SCurveInput) -> None:
         self.input = inp
         self.plan = plan_polynomial(
-            inp.distance, inp.v_max, inp.a_max, inp.j_max, inp.dt, inp.a_max_dec, inp.j_max_dec
+            inp.distance,
+            inp.v_max,
+            inp.a_max,
+            inp.j_max,
+            inp.dt,
+            inp.a_max_dec,
+            inp.j_max_dec,
+            limits=inp.limits,
         )
         d = np.asarray(inp.distance, dtype=float)
         start = np.asarray(inp.start, dtype=float)

@@ -1,8 +1,12 @@
-"""Convolution (FIR) S-curve planner, seed 002 section (4), eqs. (11)-(21).
+"""Convolution (FIR) S-curve planner: jerk-limited moves by cascaded moving averages.
+
+The construction and its equation numbers (11)-(21) are those of section (4) of
+the specification of the variable-stiffness hyper-redundant cable-driven arm
+("变刚度超冗余绳驱智能柔性机械臂说明书"), the arm8 robot's source.
 
 A rest-to-rest move of distance ``D`` is a rectangular velocity pulse of
 height ``V`` and length ``T1 = D / V`` passed through two moving-average
-filters (unit-area boxes, seed eq. 11) of lengths ``T2 = V / A`` and
+filters (unit-area boxes, eq. 11) of lengths ``T2 = V / A`` and
 ``T3 = A / J``. The first box turns the rectangle into a trapezoid (constant
 acceleration ``V / T2``), the second rounds its corners (jerk
 ``V / (T2 T3)``). With ``T2 >= T3`` and ``T1 >= T2 + T3`` the peaks are
@@ -13,13 +17,13 @@ Melchiorri. When ``v_max j_max < a_max^2`` the acceleration cannot reach
 (``T1 < T2 + T3``) the peak velocity is lowered to the largest ``V`` with
 ``T1 = T2 + T3``.
 
-Each filter is computed recursively as in seed eq. (17),
+Each filter is computed recursively as in eq. (17),
 ``y_n(k) = (y_{n-1}(k) - y_{n-1}(k - m_n)) / m_n + y_n(k - 1)``: one
 subtraction, one division and one addition per sample. The planner runs the
 recursion on the filters' running sums (``m_n y_n``, integers for a step
 input) and divides once at the output, so the profile carries no
 accumulated rounding: its peaks equal the limits to a few ulps. Different
-acceleration and deceleration limits (seed eqs. 18-21) join the rising half
+acceleration and deceleration limits (eqs. 18-21) join the rising half
 of one profile to the falling half of another at the cruise; by linearity
 that is ``v(k) = V (S_acc(k) - S_dec(k - K))``, the difference of two
 filtered unit steps, with ``K`` the sample at which the deceleration starts.
@@ -55,6 +59,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from cablekit.arrays import FloatArray
 from cablekit.errors import TrajectoryError, WorkTooLargeError
+from cablekit.kinematics.limits import TrajectoryLimits, resolve_limits
 
 __all__ = [
     "MAX_BYTES",
@@ -127,7 +132,7 @@ class SCurvePlan(NamedTuple):
     Attributes:
         dt: Sample period [s].
         decel_start: ``K``, samples from the start of the acceleration to the
-            start of the deceleration (``m1`` of the seed's rectangle) [-].
+            start of the deceleration (``m1``, the length of the velocity rectangle) [-].
         acc_lengths: ``(m2, m3)`` of the acceleration half [samples].
         dec_lengths: ``(m2, m3)`` of the deceleration half [samples].
         peak_velocity: Cruise velocity of the unit shape [1/s].
@@ -172,7 +177,7 @@ class SCurvePlan(NamedTuple):
 
 
 def moving_average(x: ArrayLike, m: int) -> FloatArray:
-    """Causal moving average of length ``m`` computed recursively (seed eq. 17).
+    """Causal moving average of length ``m`` computed recursively (eq. 17).
 
     ``y(k) = (x(k) - x(k - m)) / m + y(k - 1)`` with ``x(k < 0) = 0``: equal
     to ``np.convolve(x, np.ones(m) / m)[: len(x)]``. The recursion is a
@@ -196,7 +201,7 @@ def moving_average(x: ArrayLike, m: int) -> FloatArray:
 def step_counts(m2: int, m3: int, n: int) -> tuple[NDArray[np.int64], ...]:
     """Integer form of the unit step through boxes of lengths ``m2`` then ``m3``.
 
-    Seed eq. (17) with its divisions moved to the output: the running sums
+    Eq. (17) with its divisions moved to the output: the running sums
     ``c1(k) = c1(k-1) + u(k) - u(k-m2)`` and ``c2(k) = c2(k-1) + c1(k) -
     c1(k-m3)`` are integers, so they are exact, and the filtered step is
     ``S(k) = c2(k) / (m2 m3)``.
@@ -343,16 +348,6 @@ def _distances(distance: ArrayLike, context: str) -> FloatArray:
     return d
 
 
-def _per_axis(name: str, value: ArrayLike, m: int | None) -> FloatArray:
-    arr = np.asarray(value, dtype=float)
-    if arr.ndim == 0:
-        return arr
-    if m is None or arr.shape != (m,):
-        want = "a number" if m is None else f"a number or an array of shape ({m},)"
-        raise TrajectoryError(name, f"array of shape {arr.shape}", want)
-    return arr
-
-
 # --- planning ---------------------------------------------------------------
 
 
@@ -380,14 +375,19 @@ class OptimalMove(NamedTuple):
 
 def optimal_move(
     distance: ArrayLike,
-    v_max: ArrayLike,
-    a_max: ArrayLike,
-    j_max: ArrayLike,
+    v_max: ArrayLike | None = None,
+    a_max: ArrayLike | None = None,
+    j_max: ArrayLike | None = None,
     dt: float = 1e-3,
     a_max_dec: ArrayLike | None = None,
     j_max_dec: ArrayLike | None = None,
+    *,
+    limits: TrajectoryLimits | None = None,
 ) -> OptimalMove:
     """Check the arguments of :func:`s_curve` and solve the continuous-time optimum.
+
+    The limits are ``limits`` or the keywords ``v_max`` ... ``j_max_dec``
+    (see :func:`s_curve`), not both.
 
     Raises:
         TrajectoryError: see :func:`plan_s_curve`.
@@ -399,19 +399,12 @@ def optimal_move(
     if dt_arr.ndim:
         raise TrajectoryError("dt", f"array of shape {dt_arr.shape}", "a number [s]", ctx)
     dt = float(dt_arr)
-    limits = {}
-    for name, value, unit in (
-        ("v_max", v_max, "u/s"),
-        ("a_max", a_max, "u/s^2"),
-        ("j_max", j_max, "u/s^3"),
-        ("a_max_dec", a_max if a_max_dec is None else a_max_dec, "u/s^2"),
-        ("j_max_dec", j_max if j_max_dec is None else j_max_dec, "u/s^3"),
-    ):
-        limits[name] = _positive(name, _per_axis(name, value, m), unit, ctx)
-
+    keywords = {"v_max": v_max, "a_max": a_max, "j_max": j_max}
+    keywords |= {"a_max_dec": a_max_dec, "j_max_dec": j_max_dec}
+    per_axis = resolve_limits(limits, keywords, ctx).per_axis(m, ctx)
     size = np.abs(np.atleast_1d(d))
     with np.errstate(over="ignore"):
-        return _optimal_move(ctx, dt, limits, size)
+        return _optimal_move(ctx, dt, per_axis, size)
 
 
 def _optimal_move(
@@ -471,12 +464,14 @@ def _optimal_move(
 
 def plan_s_curve(
     distance: ArrayLike,
-    v_max: ArrayLike,
-    a_max: ArrayLike,
-    j_max: ArrayLike,
+    v_max: ArrayLike | None = None,
+    a_max: ArrayLike | None = None,
+    j_max: ArrayLike | None = None,
     dt: float = 1e-3,
     a_max_dec: ArrayLike | None = None,
     j_max_dec: ArrayLike | None = None,
+    *,
+    limits: TrajectoryLimits | None = None,
 ) -> SCurvePlan:
     """Filter lengths of the time-optimal sampled S-curve (see :func:`s_curve`).
 
@@ -486,10 +481,10 @@ def plan_s_curve(
 
     Raises:
         TrajectoryError: non-finite distance, a limit or ``dt`` that is not
-            a finite number > 0, a shape mismatch, or ``dt`` longer than the
-            time-optimal move.
+            a finite number > 0, a shape mismatch, ``dt`` longer than the
+            time-optimal move, or both ``limits`` and keyword limits.
     """
-    move = optimal_move(distance, v_max, a_max, j_max, dt, a_max_dec, j_max_dec)
+    move = optimal_move(distance, v_max, a_max, j_max, dt, a_max_dec, j_max_dec, limits=limits)
     dt = move.dt
     if move.peak_velocity == 0.0:
         return SCurvePlan(dt, 0, (1, 1), (1, 1), 0.0, 1, 0.0)
@@ -607,24 +602,29 @@ def trajectory_from_plan(plan: SCurvePlan, distance: ArrayLike) -> Trajectory:
 
 def s_curve(
     distance: ArrayLike,
-    v_max: ArrayLike,
-    a_max: ArrayLike,
-    j_max: ArrayLike,
+    v_max: ArrayLike | None = None,
+    a_max: ArrayLike | None = None,
+    j_max: ArrayLike | None = None,
     dt: float = 1e-3,
     a_max_dec: ArrayLike | None = None,
     j_max_dec: ArrayLike | None = None,
+    *,
+    limits: TrajectoryLimits | None = None,
 ) -> Trajectory:
     """Time-optimal jerk-limited rest-to-rest move by cascaded moving averages.
 
     Args:
         distance: Signed distance [u]; a 1-D array plans synchronised axes
             (the cables of a robot) that start and end on the same samples.
-        v_max: Velocity limit [u/s] (> 0; a number or one per axis).
-        a_max: Acceleration limit [u/s^2] (> 0).
-        j_max: Jerk limit [u/s^3] (> 0).
+        v_max: Velocity limit [u/s] (> 0; a number or one per axis); required
+            unless ``limits`` is given.
+        a_max: Acceleration limit [u/s^2] (> 0); required unless ``limits``.
+        j_max: Jerk limit [u/s^3] (> 0); required unless ``limits``.
         dt: Sample period [s] (> 0, at most the move's duration).
         a_max_dec: Deceleration limit [u/s^2]; ``None`` -> ``a_max``.
         j_max_dec: Jerk limit while decelerating [u/s^3]; ``None`` -> ``j_max``.
+        limits: The five limits as one value, instead of the keywords
+            ``v_max`` ... ``j_max_dec`` (giving both is an error).
 
     Returns:
         The sampled move; ``p[-1] == distance`` exactly and ``v``, ``a``
@@ -635,5 +635,5 @@ def s_curve(
     Raises:
         TrajectoryError: see :func:`plan_s_curve`.
     """
-    plan = plan_s_curve(distance, v_max, a_max, j_max, dt, a_max_dec, j_max_dec)
+    plan = plan_s_curve(distance, v_max, a_max, j_max, dt, a_max_dec, j_max_dec, limits=limits)
     return trajectory_from_plan(plan, distance)

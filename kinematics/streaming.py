@@ -3,8 +3,9 @@
 An :class:`SCurveInput` describes the move; :class:`SCurveStream` plans it
 once (constant work) and each :meth:`SCurveStream.update` produces the next
 sample as an :class:`SCurveOutput` carrying a :class:`StreamStatus`. One
-update is O(1): the two moving-average filters of each half run as seed eq.
-(17) on integer running sums (a few additions, one division per output),
+update is O(1): the two moving-average filters of each half run as the
+recursive moving average ``y(k) = (x(k) - x(k - m)) / m + y(k - 1)`` on
+integer running sums (a few additions, one division per output),
 with no buffer, because the filters' input is a known step. The samples are
 bit-for-bit those of :func:`cablekit.kinematics.s_curve`::
 
@@ -24,6 +25,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike
 
+from cablekit.kinematics.limits import TrajectoryLimits
 from cablekit.kinematics.scurve import SCurvePlan, plan_s_curve
 
 __all__ = ["SCurveInput", "SCurveOutput", "SCurveStream", "StreamStatus"]
@@ -41,25 +43,31 @@ class StreamStatus(enum.Enum):
 class SCurveInput(NamedTuple):
     """A rest-to-rest move to stream (the arguments of :func:`s_curve` plus a start).
 
+    The limits are ``limits`` or the fields ``v_max`` ... ``j_max_dec``, not
+    both (:class:`SCurveStream` refuses both with a
+    :class:`~cablekit.TrajectoryError`).
+
     Attributes:
         distance: Signed distance [u], a number or one per axis.
-        v_max: Velocity limit [u/s].
-        a_max: Acceleration limit [u/s^2].
-        j_max: Jerk limit [u/s^3].
+        v_max: Velocity limit [u/s]; ``None`` when ``limits`` is given.
+        a_max: Acceleration limit [u/s^2]; ``None`` when ``limits`` is given.
+        j_max: Jerk limit [u/s^3]; ``None`` when ``limits`` is given.
         dt: Sample period [s].
         a_max_dec: Deceleration limit [u/s^2]; ``None`` -> ``a_max``.
         j_max_dec: Jerk limit while decelerating [u/s^3]; ``None`` -> ``j_max``.
         start: Position at the start [u] (number or one per axis).
+        limits: The five limits as one value, instead of ``v_max`` ... ``j_max_dec``.
     """
 
     distance: ArrayLike
-    v_max: ArrayLike
-    a_max: ArrayLike
-    j_max: ArrayLike
+    v_max: ArrayLike | None = None
+    a_max: ArrayLike | None = None
+    j_max: ArrayLike | None = None
     dt: float = 1e-3
     a_max_dec: ArrayLike | None = None
     j_max_dec: ArrayLike | None = None
     start: ArrayLike = 0.0
+    limits: TrajectoryLimits | None = None
 
 
 class SCurveOutput(NamedTuple):
@@ -87,7 +95,7 @@ class SCurveOutput(NamedTuple):
 class _Cascade:
     """Boxes of lengths m2 then m3 applied to a unit step, one sample per call.
 
-    Integer running sums (seed eq. 17 without its divisions):
+    Integer running sums (the recursive moving average without its divisions):
     ``c1(i) = c1(i-1) + d1(i)`` with ``d1(i) = u(i) - u(i-m2)``, its copy
     delayed by ``m3``, and ``c2(i) = c2(i-1) + c1(i) - c1(i-m3)``.
     """
@@ -132,7 +140,14 @@ class SCurveStream:
     def __init__(self, inp: SCurveInput) -> None:
         self.input = inp
         self.plan: SCurvePlan = plan_s_curve(
-            inp.distance, inp.v_max, inp.a_max, inp.j_max, inp.dt, inp.a_max_dec, inp.j_max_dec
+            inp.distance,
+            inp.v_max,
+            inp.a_max,
+            inp.j_max,
+            inp.dt,
+            inp.a_max_dec,
+            inp.j_max_dec,
+            limits=inp.limits,
         )
         d = np.asarray(inp.distance, dtype=float)
         start = np.asarray(inp.start, dtype=float)

@@ -1,11 +1,15 @@
-"""Variable-stiffness planning of the arm (seed 002, section 7 (3)-(4) and 8 (1)).
+"""Variable-stiffness planning of the arm.
 
+After sections 7 (3)-(4) and 8 (1) of the specification of the
+variable-stiffness hyper-redundant cable-driven arm (arm8's source).
 Among the configurations that put the tool at the same pose, pick a stiff
-one. :func:`stiffness_map` follows the seed: for each control point C_N on a
-circle around the elbow (DESIGN.md section 7) it solves the IK with the
-elbow pulled toward C_N (placo, :func:`cablekit.kinematics.ik.solve_ik`) and
-evaluates the stiffness there; the best sample is the one of largest
-``trace_Kt`` (or ``k_z``). :func:`maximize_stiffness` goes beyond the seed:
+one. :func:`stiffness_map` follows that specification: for each control point
+``C_N = (0.208, 0.1 sin a_N, 0.1 cos a_N)`` m, ``a_N = 15 deg (N - 1)``,
+``N = 1..24`` (a circle of radius 0.1 m around the elbow at rest, in the y-z
+plane) it solves the IK with the elbow pulled toward C_N (placo,
+:func:`cablekit.kinematics.ik.solve_ik`) and evaluates the stiffness there;
+the best sample is the one of largest ``trace_Kt`` (or ``k_z``).
+:func:`maximize_stiffness` goes beyond the specification:
 it climbs the stiffness itself in the null space of the tool task, by
 projected gradient ascent (the gradient by forward differences of the exact
 stiffness; each step is projected back onto the tool target by the IK with a
@@ -41,7 +45,7 @@ __all__ = [
 ]
 
 
-#: The seed's tool target position [m] (orientation: the rest orientation).
+#: The specification's tool target position [m] (orientation: the rest orientation).
 PLANNING_TARGET = (0.390, -0.050, 0.050)
 #: The elbow (centre of module 3's joint) at rest [m].
 ELBOW_REST = (0.208, 0.0, 0.0)
@@ -107,7 +111,7 @@ def control_points(
 ) -> FloatArray:
     """Control points C_N = center + (0, R sin a_N, R cos a_N), a_N = 2 pi (N - 1)/count.
 
-    With the defaults, a_N = 15 deg (N - 1), N = 1..24 (seed eq. 55).
+    With the defaults, a_N = 15 deg (N - 1), N = 1..24 (the specification's eq. 55).
 
     Returns:
         ``(count, 3)`` [m].
@@ -133,13 +137,13 @@ def stiffness_map(
     objective: StiffnessObjective = StiffnessObjective.TRACE_KT,
     q0: ArrayLike | None = None,
 ) -> StiffnessMap:
-    """The seed's planning: IK toward every control point, then the stiffness.
+    """The specification's planning: IK toward every control point, then the stiffness.
 
     Args:
         robot: The arm.
         target: Tool target (as :func:`~cablekit.kinematics.ik.solve_ik`).
         points: Control points ``(n, 3)`` [m]; default :func:`control_points`.
-        tensions: Cable tensions [N] (seed mode: 20 N in every cable).
+        tensions: Cable tensions [N] (default: 20 N in every cable).
         objective: What "best" maximises.
         q0: IK start (default q = 0).
     """

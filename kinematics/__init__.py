@@ -27,6 +27,7 @@ from cablekit.kinematics.forward import ForwardResult, forward_kinematics
 from cablekit.kinematics.ik import (
     ArmIK,
     IKResult,
+    IKStatus,
     Priority,
     solve_ik,
     solve_ik_gradient_projection,
@@ -70,6 +71,7 @@ __all__ = [
     "ForwardResult",
     "forward_kinematics",
     "IKResult",
+    "IKStatus",
     "Priority",
     "ArmIK",
     "solve_ik",

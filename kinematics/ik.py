@@ -1,4 +1,4 @@
-"""Inverse kinematics of the arm: QP IK on placo, and the seed's gradient-projection baseline.
+"""Inverse kinematics of the arm: QP IK on placo, and the gradient-projection baseline.
 
 :func:`solve_ik` drives the ``tool`` frame to a target pose with placo's
 ``KinematicsSolver`` (the floating base placo adds is masked, the joint
@@ -28,10 +28,15 @@ configuration they were linearised at), so an iteration is one QP and one
 kinematics update; a configuration is accepted when its errors are within the
 tolerances and the step placo computes from it is below the step tolerance.
 
-:func:`solve_ik_gradient_projection` is the seed's eq. (54),
-``dq = J^+ e + k_p (I - J^+ J) grad H``, with the distance objective
-H = |elbow - C| (descended) and the joint limits enforced by clamping.
-Both return an :class:`IKResult`.
+The loop is :class:`_TwoPhase`, one object per solve whose methods are the
+steps above: the phase's tasks, the QP step (or its recovery), the
+convergence and stall check, the phase switch and the extrapolation.
+
+:func:`solve_ik_gradient_projection` (:mod:`cablekit.kinematics.ik_gradient`)
+is the classic ``dq = J^+ e + k_p (I - J^+ J) grad H``, with the distance
+objective H = |elbow - C| (descended) and the joint limits enforced by
+clamping. Both return an :class:`IKResult` (the problem and the result are
+in :mod:`cablekit.kinematics.ik_problem`).
 """
 
 from __future__ import annotations
@@ -39,7 +44,7 @@ from __future__ import annotations
 import math
 import time
 from enum import Enum
-from typing import Any, NamedTuple, NoReturn
+from typing import Any, NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -47,12 +52,30 @@ from numpy.typing import ArrayLike, NDArray
 
 from cablekit import validate
 from cablekit.arrays import FloatArray
-from cablekit.errors import ConfigurationError, IKError
+from cablekit.errors import IKError
+from cablekit.kinematics.ik_gradient import RANK_TOLERANCE, solve_ik_gradient_projection
+from cablekit.kinematics.ik_problem import (
+    ACTIVE_LIMIT_TOLERANCE,
+    LIMIT_TOLERANCE,
+    IKProblem,
+    IKResult,
+    IKStatus,
+    check_joint_limits,
+    formulate,
+    ik_error,
+    ik_result,
+    pose_error,
+    target_pose,
+)
 from cablekit.robots import CableRobot
 
 __all__ = [
+    "ACTIVE_LIMIT_TOLERANCE",
+    "LIMIT_TOLERANCE",
+    "RANK_TOLERANCE",
     "ArmIK",
     "IKResult",
+    "IKStatus",
     "Priority",
     "check_joint_limits",
     "pose_error",
@@ -62,12 +85,6 @@ __all__ = [
 ]
 
 
-#: A joint within this distance of a limit counts as active [rad].
-ACTIVE_LIMIT_TOLERANCE = 1e-6
-#: Configurations beyond a limit by more than this are rejected [rad].
-LIMIT_TOLERANCE = 1e-9
-#: Relative singular-value cut-off of the baseline's pseudo-inverse [-].
-RANK_TOLERANCE = 1e-9
 #: Regularization weight of the reach phase [cost] / [rad^2].
 REACH_DAMPING = 1e-4
 #: Elbow weight of the reach phase, relative to ``elbow_weight`` [-].
@@ -93,171 +110,6 @@ class Priority(str, Enum):
     SOFT = "soft"
     HARD = "hard"
     SCALED = "scaled"
-
-
-class IKResult(NamedTuple):
-    """Result of an inverse-kinematics solve.
-
-    Attributes:
-        q: Final configuration ``(nq,)`` [rad].
-        iterations: Solver iterations used.
-        position_error: Final tool position error |p - p*| [m].
-        orientation_error: Final tool orientation error |log(R*^T R)| [rad].
-        converged: True when both errors are within the tolerances and the
-            secondary objective is stationary (the step fell below the step
-            tolerance).
-        active_limits: Names of the joints at a limit at ``q``.
-        elbow_distance: |elbow - elbow target| at ``q`` [m], or None.
-        reason: ``""`` when converged, else why not.
-        seconds: Wall time of the solve [s].
-    """
-
-    q: FloatArray
-    iterations: int
-    position_error: float
-    orientation_error: float
-    converged: bool
-    active_limits: tuple[str, ...]
-    elbow_distance: float | None
-    reason: str
-    seconds: float
-
-
-def _prismatic(robot: CableRobot, index: int) -> bool:
-    """Whether entry ``index`` of q is a length (a prismatic joint, a free-flyer's position)."""
-    model = robot.model
-    for j in range(1, model.njoints):
-        start, size = model.idx_qs[j], model.nqs[j]
-        if start <= index < start + size:
-            short = model.joints[j].shortname()
-            linear = short in ("JointModelPX", "JointModelPY", "JointModelPZ")
-            linear = linear or "Prismatic" in short or "Translation" in short
-            return linear or ("FreeFlyer" in short and index - start < 3)
-    return False
-
-
-def check_joint_limits(robot: CableRobot, q: ArrayLike, what: str = "q") -> FloatArray:
-    """Return ``q`` as ``(n, nq)`` after checking it is within the model's joint limits.
-
-    Raises:
-        ConfigurationError: Wrong shape, NaN, or a joint outside its limits (the
-            message names the joint, its value and the valid range).
-    """
-    qs, batched = robot.check_configuration(q)
-    lo = robot.model.lowerPositionLimit
-    hi = robot.model.upperPositionLimit
-    bad = (qs < lo - LIMIT_TOLERANCE) | (qs > hi + LIMIT_TOLERANCE)
-    if bad.any():
-        k, j = (int(v) for v in np.argwhere(bad)[0])
-        at = f" (sample {k})" if batched else ""
-        name = robot.configuration_names[j]  # one per entry of q (nq may exceed nv)
-        unit = "m" if _prismatic(robot, j) else "rad"
-        raise ConfigurationError(
-            f"{robot.name}: {what}{at} joint {name!r} = {qs[k, j]:.6g} {unit} is outside its "
-            f"limits; valid: [{lo[j]:.6g}, {hi[j]:.6g}] {unit}"
-        )
-    return qs
-
-
-def _rest_rotation(robot: CableRobot, frame: str) -> FloatArray:
-    """Rotation of ``frame`` at the rest configuration, exp3(log3(R)) (kept with the robot)."""
-
-    def build() -> FloatArray:
-        rest = robot.frame_placement(robot.neutral(), frame)
-        assert isinstance(rest, pin.SE3)
-        return np.asarray(pin.exp3(pin.log3(rest.rotation)))
-
-    return robot.derived(("ik_rest_rotation", frame), build)
-
-
-def _non_finite(rows: FloatArray) -> NoReturn:
-    raise IKError(f"target has a non-finite entry: {rows.tolist()}; every entry must be finite")
-
-
-def target_pose(robot: CableRobot, target: object, frame: str = "tool") -> pin.SE3:
-    """A tool target as SE3: an SE3, a (4, 4) transform, or a (3,) position (rest orientation)."""
-    if isinstance(target, pin.SE3):
-        m = np.asarray(target.homogeneous, dtype=float)
-    else:
-        try:
-            m = np.asarray(target, dtype=float)
-        except (TypeError, ValueError):
-            raise IKError(
-                f"target must be a pinocchio.SE3, a (4, 4) transform or a (3,) position [m], "
-                f"got {type(target).__name__}"
-            ) from None
-        if m.shape == (3,):
-            rest = _rest_rotation(robot, frame)  # a rotation already: no check needed
-            if not np.isfinite(m).all():
-                _non_finite(np.column_stack([rest, m]))
-            return pin.SE3(rest, m.copy())
-        if m.shape != (4, 4):
-            raise IKError(
-                f"target has shape {m.shape}; valid: a pinocchio.SE3, a (4, 4) transform or "
-                "a (3,) position [m]"
-            )
-    if not np.isfinite(m).all():
-        _non_finite(m[:3])
-    rot = m[:3, :3]
-    if np.abs(rot.T @ rot - np.eye(3)).max() > 1e-6 or np.linalg.det(rot) < 0:
-        raise IKError("target rotation is not a rotation matrix (R^T R = I, det R = 1)")
-    return pin.SE3(pin.exp3(pin.log3(rot)), m[:3, 3].copy())
-
-
-def _point(value: ArrayLike | None, what: str) -> FloatArray | None:
-    if value is None:
-        return None
-    p = np.asarray(value, dtype=float)
-    if p.shape != (3,) or not np.isfinite(p).all():
-        raise IKError(f"{what} must be 3 finite numbers [m], got {np.asarray(value).tolist()}")
-    return p
-
-
-def pose_error(robot: CableRobot, q: FloatArray, target: pin.SE3, frame: str) -> FloatArray:
-    """Tool error ``[p* - p, log3(R* R^T)]`` in world-aligned axes ``(6,)`` [m, rad]."""
-    pin.forwardKinematics(robot.model, robot.data, q)
-    cur = pin.updateFramePlacement(robot.model, robot.data, robot.frame_id(frame))
-    return np.concatenate(
-        [target.translation - cur.translation, pin.log3(target.rotation @ cur.rotation.T)]
-    )
-
-
-def _active(robot: CableRobot, q: FloatArray) -> tuple[str, ...]:
-    lo, hi = robot.model.lowerPositionLimit, robot.model.upperPositionLimit
-    on = (q <= lo + ACTIVE_LIMIT_TOLERANCE) | (q >= hi - ACTIVE_LIMIT_TOLERANCE)
-    if not on.any():
-        return ()
-    return tuple(n for n, a in zip(robot.joint_names, on) if a)
-
-
-def _result(
-    robot: CableRobot,
-    q: FloatArray,
-    target: pin.SE3,
-    frame: str,
-    elbow: FloatArray | None,
-    elbow_frame: str,
-    iterations: int,
-    converged: bool,
-    reason: str,
-    start: float,
-) -> IKResult:
-    err = pose_error(robot, q, target, frame)  # forward kinematics at q, for both frames
-    dist = None
-    if elbow is not None:
-        at = pin.updateFramePlacement(robot.model, robot.data, robot.frame_id(elbow_frame))
-        dist = float(np.linalg.norm(at.translation - elbow))
-    return IKResult(
-        q=q,
-        iterations=iterations,
-        position_error=float(np.linalg.norm(err[:3])),
-        orientation_error=float(np.linalg.norm(err[3:])),
-        converged=converged,
-        active_limits=_active(robot, q),
-        elbow_distance=dist,
-        reason=reason,
-        seconds=time.perf_counter() - start,
-    )
 
 
 def _index(offsets: list[int]) -> slice | NDArray[np.int_]:
@@ -301,15 +153,6 @@ class _PlacoIK:
         full[self.offsets] = q
         self.wrapper.state.q = full
         self.wrapper.update_kinematics()
-
-
-def _start(robot: CableRobot, q0: ArrayLike | None) -> FloatArray:
-    q = robot.neutral() if q0 is None else q0
-    return check_joint_limits(robot, q, "q0")[0].copy()
-
-
-def _ik_error(name: str, value: object, valid: str) -> IKError:
-    return IKError(f"{name} = {value!r} is not valid; valid: {valid}")
 
 
 class ArmIK:
@@ -378,141 +221,232 @@ class ArmIK:
             max_iterations: Iteration budget (both phases).
 
         Returns:
-            An :class:`IKResult`; an unreachable target gives ``converged=False``
-            and a reason, not an exception.
+            An :class:`IKResult`; an unreachable target gives ``converged=False``,
+            a status and a reason, not an exception.
 
         Raises:
             IKError: A target/elbow with NaN or of the wrong shape.
             ConfigurationError: ``q0`` or ``posture`` outside the joint limits.
         """
         start = time.perf_counter()
-        robot, frame, elbow_frame = self.robot, self.frame, self.elbow_frame
-        damping = validate.nonnegative("damping", damping, "cost/rad^2", error=_ik_error)
-        step_tolerance = validate.tolerance(
-            "step_tolerance", step_tolerance, "rad", error=_ik_error
+        robot = self.robot
+        damping = validate.nonnegative("damping", damping, "cost/rad^2", error=ik_error)
+        step_tolerance = validate.tolerance("step_tolerance", step_tolerance, "rad", error=ik_error)
+        max_iterations = validate.iterations("max_iterations", max_iterations, error=ik_error)
+        problem = formulate(robot, target, elbow, posture, q0, self.frame)
+        settings = _Settings(
+            Priority(priority),
+            elbow_weight,
+            posture_weight,
+            damping,
+            _Tolerances(
+                position_tolerance, orientation_tolerance, step_tolerance, switch_tolerance
+            ),
         )
-        max_iterations = validate.iterations("max_iterations", max_iterations, error=_ik_error)
-        goal = target_pose(robot, target, frame)
-        elbow_p = _point(elbow, "elbow")
-        post = None if posture is None else check_joint_limits(robot, posture, "posture")[0]
-        q = _start(robot, q0)
-        prio = Priority(priority)
-        ik = self._placo
-        state = ik.wrapper.state
-        ik.set_q(q)
-        ik.tool.T_world_frame = goal.homogeneous
-        ik.tool.configure(frame, "soft", 1.0, 1.0)
-        ik.elbow.target_world = np.zeros(3) if elbow_p is None else elbow_p
-        reach_weight = 0.0 if elbow_p is None else REACH_ELBOW_FACTOR * float(elbow_weight)
-        ik.elbow.configure(elbow_frame, "soft", reach_weight)
-        if post is not None:
-            ik.posture.set_joints({n: float(v) for n, v in zip(ik.names, post)})
+        loop = _TwoPhase(self._placo, (self.frame, self.elbow_frame), problem, settings, robot)
+        q_k, it, status, reason = loop.run(max_iterations)
+        q = np.clip(q_k[self._placo.offsets], *loop.limits)
+        frames = (self.frame, self.elbow_frame)
+        return ik_result(robot, q, problem, frames, it, status, reason, start)
+
+
+class _Tolerances(NamedTuple):
+    """When :class:`_TwoPhase` stops and when it switches phase."""
+
+    position: float  # [m]
+    orientation: float  # [rad]
+    step: float  # [rad]
+    switch: float  # [m] and [rad]
+
+
+class _Settings(NamedTuple):
+    """The tasks' priority and weights and the tolerances of one :meth:`ArmIK.solve`."""
+
+    priority: Priority
+    elbow_weight: float  # [cost] / [m^2]
+    posture_weight: float  # [cost] / [rad^2]
+    damping: float  # [cost] / [rad^2]
+    tolerances: _Tolerances
+
+
+class _TwoPhase:
+    """One :meth:`ArmIK.solve` on placo: the reach phase, then the refine phase.
+
+    Holds the state the iteration carries from step to step (the phase, the
+    tasks' current weights, the stall count, the last refine step) and changes
+    placo's tasks only through its methods, each one step of the loop in
+    :meth:`run`.
+    """
+
+    def __init__(
+        self,
+        ik: _PlacoIK,
+        frames: tuple[str, str],
+        problem: IKProblem,
+        settings: _Settings,
+        robot: CableRobot,
+    ) -> None:
+        self.ik, (self.frame, self.elbow_frame) = ik, frames
+        self.elbow, self.posture = problem.elbow, problem.posture
+        self.settings, self.tol = settings, settings.tolerances
+        priority = settings.priority
+        self.hard = priority.value if priority is not Priority.SOFT else "soft"
+        self.limits = (robot.model.lowerPositionLimit, robot.model.upperPositionLimit)
+        self.small = robot.nv * self.tol.step**2  # |d|^2 above this: max |d_i| > step tolerance
+        self.secondary = self.elbow is not None or self.posture is not None
+        self.refine, self.stalls, self.mode = False, 0, "soft"
+        self.lam, self.lam_set = float(settings.damping), REACH_DAMPING
+        self.reach_error = math.inf
+        self.last: FloatArray | None = None  # the previous refine step, for the extrapolation
+        self.reach_weight = 0.0
+        self._start(problem)
+
+    def _start(self, problem: IKProblem) -> None:
+        """Set the start configuration and the reach phase's tasks."""
+        ik = self.ik
+        ik.set_q(problem.q)
+        ik.tool.T_world_frame = problem.goal.homogeneous
+        ik.tool.configure(self.frame, "soft", 1.0, 1.0)
+        ik.elbow.target_world = np.zeros(3) if self.elbow is None else self.elbow
+        if self.elbow is not None:
+            self.reach_weight = REACH_ELBOW_FACTOR * float(self.settings.elbow_weight)
+        ik.elbow.configure(self.elbow_frame, "soft", self.reach_weight)
+        if self.posture is not None:
+            ik.posture.set_joints({n: float(v) for n, v in zip(ik.names, self.posture)})
         ik.posture.configure("posture", "soft", 0.0)
         ik.regularization.configure("regularization", "soft", REACH_DAMPING)
-        secondary = elbow_p is not None or post is not None
-        lam, lam_set = float(damping), REACH_DAMPING
-        lo, hi = robot.model.lowerPositionLimit, robot.model.upperPositionLimit
-        joints, offsets = ik.v_index, ik.offsets
-        hard = prio.value if prio is not Priority.SOFT else "soft"
-        small = robot.nv * step_tolerance**2  # |d|^2 above this: max |d_i| > step_tolerance
-        refine = False
-        stalls = 0
-        reason = f"no convergence in {max_iterations} iterations"
-        converged = False
-        mode = "soft"
-        reach_error = math.inf
-        last: FloatArray | None = None  # the previous refine step, for the extrapolation
+
+    def run(self, max_iterations: int) -> tuple[FloatArray, int, IKStatus, str]:
+        """Iterate; return the last linearisation point (placo's full q), iterations, outcome."""
+        ik = self.ik
+        state = ik.wrapper.state
+        status, reason = IKStatus.MAX_ITERATIONS, f"no convergence in {max_iterations} iterations"
         q_k = np.array(state.q)
         it = 0
         for it in range(1, max_iterations + 1):
             q_k = np.array(state.q)  # the configuration placo linearises at
-            if refine and lam != lam_set:
-                ik.regularization.configure("regularization", "soft", lam)
-                lam_set = lam
-            want = hard if refine else "soft"
-            if want != mode:
-                ik.tool.configure(frame, want, 1.0, 1.0)
-                mode = want
-            plain = True  # a step of the refine iteration (not a recovery step)
-            try:
-                dq = ik.solver.solve(True)
-            except RuntimeError:
-                # placo could not solve the hard task: a singular tool Jacobian ("QR
-                # decomposition failed") or a conflict with the joint limits
-                # ("infeasible QP"); the configuration is unchanged. Take a tool-only
-                # soft step instead (this happens in the refine phase only).
-                ik.tool.configure(frame, "soft", 1.0, 1.0)
-                mode = "soft"
-                ik.elbow.configure(elbow_frame, "soft", 0.0)
-                ik.posture.configure("posture", "soft", 0.0)
-                ik.regularization.configure("regularization", "soft", REACH_DAMPING)
-                lam_set = REACH_DAMPING
-                dq = ik.solver.solve(True)
-                if elbow_p is not None:
-                    ik.elbow.configure(elbow_frame, "soft", float(elbow_weight))
-                if post is not None:
-                    ik.posture.configure("posture", "soft", float(posture_weight))
-                plain = False
+            self._phase_tasks()
+            dq, plain = self._step()
             # The tasks' errors are those at q_k, where placo linearised them.
             pe = ik.tool_position.error_norm()
             oe = ik.tool_orientation.error_norm()
-            d = dq[joints]
+            d = dq[ik.v_index]
             dd = float(d @ d)
-            moving = dd > small or float(np.abs(d).max()) > step_tolerance
-            if not moving:
-                if pe <= position_tolerance and oe <= orientation_tolerance:
-                    if refine or not secondary:
-                        converged, reason = True, ""
-                        break
-                stalls += 1
-                if not refine and reach_weight > 0.0:
-                    # The soft elbow pull balances the soft tool task: drop it.
-                    reach_weight = 0.0
-                    ik.elbow.configure(elbow_frame, "soft", 0.0)
-                    stalls = 0
-                elif stalls >= 3:
-                    reason = (
-                        f"stalled {pe:.3g} m / {oe:.3g} rad from the target: out of reach or "
-                        "blocked by the joint limits"
-                    )
+            moving = dd > self.small or float(np.abs(d).max()) > self.tol.step
+            if moving:
+                self.stalls = 0
+            else:
+                stop = self._stationary(pe, oe)
+                if stop is not None:
+                    status, reason = stop
                     break
-            else:
-                stalls = 0
-            if not refine:
-                if pe < switch_tolerance and oe < switch_tolerance:
-                    refine = True
-                    stalls = 0
-                    if elbow_p is not None:
-                        ik.elbow.configure(elbow_frame, "soft", float(elbow_weight))
-                    if post is not None:
-                        ik.posture.configure("posture", "soft", float(posture_weight))
-                elif reach_weight > 0.0 and max(pe, oe) > REACH_STALL_RATIO * reach_error:
-                    # The tool barely approaches: the elbow pull holds it back.
-                    reach_weight = 0.0
-                    ik.elbow.configure(elbow_frame, "soft", 0.0)
-                reach_error = max(pe, oe)
+            if not self.refine:
+                self._reach(pe, oe)
             elif moving and plain:
-                if last is not None:
-                    ll = float(last @ last)
-                    r = float(d @ last) / ll
-                    if r < 0.0 and (dd > ll or r < -CYCLE_RATIO):
-                        # A step back nearly as long as the last one, or longer: the damped
-                        # iteration cycles.
-                        lam = min(lam * DAMPING_GROWTH, MAX_DAMPING)
-                    elif dd <= ll and r * r * ll >= EXTRAPOLATION_COSINE**2 * dd and r < 1.0:
-                        # Linear convergence d_{k+1} = r d_k along one direction: jump to
-                        # its limit q_k + d / (1 - r) (|r| <= 1 here, as |d| <= |last|).
-                        stretch = min(1.0 / (1.0 - r), MAX_EXTRAPOLATION) - 1.0
-                        moved = np.array(state.q)
-                        moved[offsets] = np.clip(moved[offsets] + stretch * d, lo, hi)
-                        state.q = moved
-                        plain = False  # the next step starts a new pair
-                last = d if plain else None
+                self._refine(d, dd)
             else:
-                last = None
+                self.last = None
             ik.wrapper.update_kinematics()
-        q = np.clip(q_k[offsets], lo, hi)
-        return _result(robot, q, goal, frame, elbow_p, elbow_frame, it, converged, reason, start)
+        return q_k, it, status, reason
+
+    def _phase_tasks(self) -> None:
+        """The refine phase's damping and the tool task's priority for this phase."""
+        if self.refine and self.lam != self.lam_set:
+            self.ik.regularization.configure("regularization", "soft", self.lam)
+            self.lam_set = self.lam
+        want = self.hard if self.refine else "soft"
+        if want != self.mode:
+            self.ik.tool.configure(self.frame, want, 1.0, 1.0)
+            self.mode = want
+
+    def _step(self) -> tuple[FloatArray, bool]:
+        """Placo's step and whether it is a step of the iteration (not a recovery step)."""
+        try:
+            return self.ik.solver.solve(True), True
+        except RuntimeError:
+            # placo could not solve the hard task: a singular tool Jacobian ("QR
+            # decomposition failed") or a conflict with the joint limits
+            # ("infeasible QP"); the configuration is unchanged. Take a tool-only
+            # soft step instead (this happens in the refine phase only).
+            return self._recovery_step(), False
+
+    def _recovery_step(self) -> FloatArray:
+        ik = self.ik
+        ik.tool.configure(self.frame, "soft", 1.0, 1.0)
+        self.mode = "soft"
+        ik.elbow.configure(self.elbow_frame, "soft", 0.0)
+        ik.posture.configure("posture", "soft", 0.0)
+        ik.regularization.configure("regularization", "soft", REACH_DAMPING)
+        self.lam_set = REACH_DAMPING
+        dq = ik.solver.solve(True)
+        self._pull_secondary()
+        return np.asarray(dq)
+
+    def _stationary(self, pe: float, oe: float) -> tuple[IKStatus, str] | None:
+        """The convergence check of a vanishing step; the outcome if the loop stops."""
+        if pe <= self.tol.position and oe <= self.tol.orientation:
+            if self.refine or not self.secondary:
+                return IKStatus.CONVERGED, ""
+        self.stalls += 1
+        if not self.refine and self.reach_weight > 0.0:
+            self._drop_elbow_pull()  # the soft elbow pull balances the soft tool task
+            self.stalls = 0
+        elif self.stalls >= 3:
+            return IKStatus.STALLED, (
+                f"stalled {pe:.3g} m / {oe:.3g} rad from the target: out of reach or "
+                "blocked by the joint limits"
+            )
+        return None
+
+    def _reach(self, pe: float, oe: float) -> None:
+        """Switch to the refine phase near the target; drop an elbow pull that holds it back."""
+        if pe < self.tol.switch and oe < self.tol.switch:
+            self.refine = True
+            self.stalls = 0
+            self._pull_secondary()
+        elif self.reach_weight > 0.0 and max(pe, oe) > REACH_STALL_RATIO * self.reach_error:
+            self._drop_elbow_pull()  # the tool barely approaches: the elbow pull holds it back
+        self.reach_error = max(pe, oe)
+
+    def _refine(self, d: FloatArray, dd: float) -> None:
+        """Damp a cycling iteration, or extrapolate a linearly converging one."""
+        plain = True
+        last = self.last
+        if last is not None:
+            ll = float(last @ last)
+            r = float(d @ last) / ll
+            if r < 0.0 and (dd > ll or r < -CYCLE_RATIO):
+                # A step back nearly as long as the last one, or longer: the damped
+                # iteration cycles.
+                self.lam = min(self.lam * DAMPING_GROWTH, MAX_DAMPING)
+            elif dd <= ll and r * r * ll >= EXTRAPOLATION_COSINE**2 * dd and r < 1.0:
+                self._extrapolate(d, r)
+                plain = False  # the next step starts a new pair
+        self.last = d if plain else None
+
+    def _extrapolate(self, d: FloatArray, r: float) -> None:
+        """Linear convergence d_{k+1} = r d_k along one direction: jump to q_k + d / (1 - r).
+
+        ``|r| <= 1`` here, as ``|d| <= |last|``; the stretch is capped by
+        ``MAX_EXTRAPOLATION``, the result clipped to the joint limits.
+        """
+        ik = self.ik
+        lo, hi = self.limits
+        stretch = min(1.0 / (1.0 - r), MAX_EXTRAPOLATION) - 1.0
+        moved = np.array(ik.wrapper.state.q)
+        moved[ik.offsets] = np.clip(moved[ik.offsets] + stretch * d, lo, hi)
+        ik.wrapper.state.q = moved
+
+    def _pull_secondary(self) -> None:
+        """The elbow and posture tasks at their full weights."""
+        if self.elbow is not None:
+            self.ik.elbow.configure(self.elbow_frame, "soft", float(self.settings.elbow_weight))
+        if self.posture is not None:
+            self.ik.posture.configure("posture", "soft", float(self.settings.posture_weight))
+
+    def _drop_elbow_pull(self) -> None:
+        self.reach_weight = 0.0
+        self.ik.elbow.configure(self.elbow_frame, "soft", 0.0)
 
 
 def solve_ik(
@@ -532,125 +466,3 @@ def solve_ik(
     """
     ik = robot.derived(("arm_ik", frame, elbow_frame), lambda: ArmIK(robot, frame, elbow_frame))
     return ik.solve(target, **options)
-
-
-def solve_ik_gradient_projection(
-    robot: CableRobot,
-    target: pin.SE3 | ArrayLike,
-    *,
-    elbow: ArrayLike | None = None,
-    posture: ArrayLike | None = None,
-    q0: ArrayLike | None = None,
-    gain: float = 4.0,  # k_p [rad/m] for H = distance, [-] for the posture
-    max_step: float = 0.1,  # [rad]
-    position_tolerance: float = 1e-9,  # [m]
-    orientation_tolerance: float = 1e-9,  # [rad]
-    step_tolerance: float = 1e-10,  # [rad]
-    max_iterations: int = 20000,
-    frame: str = "tool",
-    elbow_frame: str = "elbow",
-) -> IKResult:
-    """The seed's gradient-projection IK (eq. 54) with its distance objective.
-
-    Each iteration: ``dq = J^+ e + (I - J^+ J) theta_v`` with e the tool pose
-    error, ``theta_v = -k_p grad H``, H = |elbow - C| (seed eqs. 49-53,
-    minimised) plus ``|q - posture|^2 / 2`` when a posture is given; the
-    primary step is limited to ``max_step``; joints pushed past a limit are
-    clamped and removed from J for the next step.
-
-    Args:
-        robot: The arm.
-        target: Tool pose (as :func:`solve_ik`).
-        elbow: Elbow control point C ``(3,)`` [m], or None.
-        posture: Joint posture ``(nq,)`` [rad], or None.
-        q0: Start configuration (default q = 0).
-        gain: Null-space gain k_p.
-        max_step: Largest primary step [rad].
-        position_tolerance: Tool position tolerance [m].
-        orientation_tolerance: Tool orientation tolerance [rad].
-        step_tolerance: Step [rad] below which the loop counts as converged.
-        max_iterations: Iteration budget.
-        frame: The tool frame.
-        elbow_frame: The frame pulled toward ``elbow``.
-
-    Returns:
-        An :class:`IKResult`, as :func:`solve_ik`.
-    """
-    start = time.perf_counter()
-    gain = validate.nonnegative("gain", gain, error=_ik_error)
-    max_step = validate.positive("max_step", max_step, "rad", error=_ik_error)
-    position_tolerance = validate.tolerance(
-        "position_tolerance", position_tolerance, "m", error=_ik_error
-    )
-    orientation_tolerance = validate.tolerance(
-        "orientation_tolerance", orientation_tolerance, "rad", error=_ik_error
-    )
-    step_tolerance = validate.tolerance("step_tolerance", step_tolerance, "rad", error=_ik_error)
-    max_iterations = validate.iterations("max_iterations", max_iterations, error=_ik_error)
-    goal = target_pose(robot, target, frame)
-    elbow_p = _point(elbow, "elbow")
-    post = None if posture is None else check_joint_limits(robot, posture, "posture")[0]
-    q = _start(robot, q0)
-    lo, hi = robot.model.lowerPositionLimit, robot.model.upperPositionLimit
-    model, data = robot.model, robot.data
-    fid, eid = robot.frame_id(frame), robot.frame_id(elbow_frame)
-    lwa = pin.LOCAL_WORLD_ALIGNED
-    nv = robot.nv
-    blocked = np.zeros(nv, dtype=bool)
-    converged, reason, stalls, it = False, f"no convergence in {max_iterations} iterations", 0, 0
-    for it in range(1, max_iterations + 1):
-        pin.computeJointJacobians(model, data, q)
-        cur = pin.updateFramePlacement(model, data, fid)
-        err = np.concatenate(
-            [goal.translation - cur.translation, pin.log3(goal.rotation @ cur.rotation.T)]
-        )
-        jac = pin.getFrameJacobian(model, data, fid, lwa)
-        grad = np.zeros(nv)
-        if elbow_p is not None:
-            d = pin.updateFramePlacement(model, data, eid).translation - elbow_p
-            dist = float(np.linalg.norm(d))
-            if dist > 0:
-                je = pin.getFrameJacobian(model, data, eid, lwa)[:3]
-                grad += je.T @ d / dist
-        if post is not None:
-            grad += q - post
-        dq = np.zeros(nv)
-        for _ in range(2):
-            free = ~blocked
-            jf = jac[:, free]
-            pinv = np.linalg.pinv(jf, rcond=RANK_TOLERANCE)
-            primary = pinv @ err
-            norm = float(np.abs(primary).max()) if primary.size else 0.0
-            if norm > max_step:
-                primary *= max_step / norm
-            null = -gain * (grad[free] - pinv @ (jf @ grad[free]))
-            dq = np.zeros(nv)
-            dq[free] = primary + null
-            push = ((q >= hi - ACTIVE_LIMIT_TOLERANCE) & (dq > 0)) | (
-                (q <= lo + ACTIVE_LIMIT_TOLERANCE) & (dq < 0)
-            )
-            if not (push & ~blocked).any():
-                break
-            blocked |= push
-        q_new = np.clip(q + dq, lo, hi)
-        blocked = ((q_new >= hi - ACTIVE_LIMIT_TOLERANCE) & (dq > 0)) | (
-            (q_new <= lo + ACTIVE_LIMIT_TOLERANCE) & (dq < 0)
-        )
-        step = float(np.abs(q_new - q).max())
-        q = q_new
-        e2 = pose_error(robot, q, goal, frame)
-        on_target = (
-            np.linalg.norm(e2[:3]) <= position_tolerance
-            and np.linalg.norm(e2[3:]) <= orientation_tolerance
-        )
-        if step <= step_tolerance:
-            if on_target:
-                converged, reason = True, ""
-                break
-            stalls += 1
-            if stalls >= 3:
-                reason = "stalled away from the target: out of reach or blocked by the limits"
-                break
-        else:
-            stalls = 0
-    return _result(robot, q, goal, frame, elbow_p, elbow_frame, it, converged, reason, start)

@@ -208,7 +208,7 @@ def test_an_armik_the_caller_holds_is_the_solver_of_solve_ik(arm, solutions):
 
 
 def test_no_state_keyed_by_object_identity():
-    """No module keeps per-robot state in a dict keyed by id(robot) (issue: no hidden state)."""
+    """No module keeps per-robot state in a dict keyed by id(robot) (no hidden state)."""
     import pathlib
     import re
 
@@ -224,3 +224,23 @@ def test_no_state_keyed_by_object_identity():
         if re.search(r"\bid\((robot|self)\)", line)
     ]
     assert found == []
+
+
+def test_status_names_the_reason_class(arm, solutions):
+    """One solve reports an IKStatus (0 = converged) beside its reason string."""
+    from cablekit.kinematics import IKStatus
+
+    assert IKStatus.CONVERGED == 0
+    assert all(r.status is IKStatus.CONVERGED and r.reason == "" for r in solutions)
+    assert IKResult._fields[-1] == "status"
+    out = solve_ik(arm, (1.0, 0.0, 0.0), elbow=(0.208, 0.0, 0.1))
+    few = solve_ik(arm, (1.0, 0.0, 0.0), max_iterations=2)
+    assert few.status is IKStatus.MAX_ITERATIONS and few.reason == "no convergence in 2 iterations"
+    assert out.status is (
+        IKStatus.STALLED if "out of reach" in out.reason else IKStatus.MAX_ITERATIONS
+    )
+    base = solve_ik_gradient_projection(arm, (1.0, 0.0, 0.0), max_iterations=300)
+    assert base.status in (IKStatus.STALLED, IKStatus.MAX_ITERATIONS) and not base.converged
+    assert ("stalled" in base.reason) == (base.status is IKStatus.STALLED)
+    ok = solve_ik_gradient_projection(arm, PLANNING_TARGET, elbow=control_points()[0], gain=0.5)
+    assert ok.status is IKStatus.CONVERGED and ok.converged

@@ -17,6 +17,7 @@ refuses a call that gives both.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -36,6 +37,8 @@ _UNITS = ("u/s", "u/s^2", "u/s^3", "u/s^2", "u/s^3")
 
 def _limit(name: str, value: object, unit: str, context: str) -> Limit:
     """``value`` as a float or a tuple of floats, each finite and > 0."""
+    if type(value) is float and 0.0 < value < math.inf:
+        return value  # the common case, without numpy or the message
     valid = f"a finite number > 0 [{unit}]"
     if isinstance(value, bool):
         raise TrajectoryError(name, value, valid, context)

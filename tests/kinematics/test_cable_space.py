@@ -1,4 +1,4 @@
-"""Joints -> 12 cables -> motors for arm8 (seed 002 Figs. 8, 9, 12)."""
+"""Joints -> 12 cables -> motors for arm8 (Figs. 8, 9, 12 of the arm's specification)."""
 
 from __future__ import annotations
 
@@ -33,7 +33,7 @@ def move(arm):
 
 
 def test_actuation_of_arm8() -> None:
-    # 1 mm per output turn at 416 rpm: 6.93 mm/s, above the seed's 4 mm/s requirement.
+    # 1 mm per output turn at 416 rpm: 6.93 mm/s, above the arm's 4 mm/s requirement.
     assert ARM8_ACTUATION.max_cable_speed == pytest.approx(416e-3 / 60)
     assert ARM8_ACTUATION.gear_ratio == 36.0
 
@@ -118,7 +118,7 @@ def test_motor_check_flags_a_move_too_fast_for_the_m2006(arm, move) -> None:
     assert not fast.motors.within_limits
     assert fast.motors.utilisation > 1
     assert fast.motors.limiting_cable == arm.cable_names[int(np.argmax(fast.motors.peak_rpm))]
-    # A slower drive (half the rpm) turns the seed's move into a violation, same cable.
+    # A slower drive (half the rpm) turns the default move into a violation, same cable.
     slow = Actuation(max_output_rpm=200.0)
     check = check_motor_limits(move.cables, arm.cable_names, slow)
     assert not check.within_limits

@@ -24,7 +24,7 @@ def tool_errors(robot, q, target):
     )
 
 
-def test_control_points_match_the_seed():
+def test_control_points_match_the_specification():
     pts = control_points()
     assert pts.shape == (24, 3)
     alpha = np.radians(15.0 * np.arange(24))
@@ -78,7 +78,7 @@ def test_elbow_target_changes_the_configuration(solutions):
 
 def test_straight_arm_start_with_every_priority(arm):
     """q = 0 is singular (no x motion, no roll): a hard task there fails in placo; the
-    reach phase is soft, so every priority solves the seed's move from q = 0."""
+    reach phase is soft, so every priority solves the planning move from q = 0."""
     for prio in (Priority.HARD, Priority.SCALED):
         res = solve_ik(arm, PLANNING_TARGET, elbow=(0.208, 0.0, 0.1), priority=prio)
         assert res.converged, (prio, res.reason)

@@ -177,7 +177,7 @@ def test_random_asymmetric_moves_meet_limits_and_optimum() -> None:
         assert -1e-6 <= excess <= 5, (d, v, a, j, a2, j2, dt, excess)
 
 
-def test_long_medium_short_moves_follow_the_seed_lengths() -> None:
+def test_long_medium_short_moves_follow_the_filter_lengths() -> None:
     # Long: T1 = d/v, T2 = v/a, T3 = a/j exactly (10 mm at 4 mm/s, 10 mm/s^2, 100 mm/s^3).
     plan = plan_s_curve(0.01, 4e-3, 1e-2, 1e-1, dt=1e-3)
     assert (plan.decel_start, plan.acc_lengths, plan.dec_lengths) == (2500, (400, 100), (400, 100))
@@ -233,11 +233,11 @@ def test_profile_equals_direct_convolution_of_rectangle_and_boxes() -> None:
         n = plan.num_samples - 1
         box = [np.ones(m) / m for m in (m2a, m3a, m2d, m3d)]
         if (m2a, m3a) == (m2d, m3d):
-            # The seed's construction: rectangle of height V and K samples, two boxes.
+            # The construction: rectangle of height V and K samples, two boxes.
             rect = np.full(k, plan.peak_velocity)
             direct = np.convolve(np.convolve(rect, box[0]), box[1])
         else:
-            # Seed eqs. 18-21: rise of profile I joined at the cruise to the fall of II.
+            # Eqs. 18-21: rise of profile I joined at the cruise to the fall of II.
             rise = np.convolve(np.convolve(np.ones(n), box[0]), box[1])[:n]
             fall = np.convolve(np.convolve(np.ones(n - k), box[2]), box[3])[: n - k]
             direct = plan.peak_velocity * (rise - np.concatenate([np.zeros(k), fall]))

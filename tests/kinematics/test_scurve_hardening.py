@@ -1,4 +1,4 @@
-"""Regression tests of issue 10: hostile numbers to the S-curve planners and plan_arm_move."""
+"""Regression tests: hostile numbers to the S-curve planners and plan_arm_move."""
 
 import numpy as np
 import pytest

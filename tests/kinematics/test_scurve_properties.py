@@ -1,4 +1,4 @@
-"""Property tests of the S-curve planners on hostile numbers (issue 10).
+"""Property tests of the S-curve planners on hostile numbers.
 
 Every generated argument set either raises a :class:`cablekit.CablekitError`
 whose message names an argument, or gives a move that is finite, rest to

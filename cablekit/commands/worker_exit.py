@@ -1,31 +1,23 @@
-"""A Dask worker plugin of the embedded cluster: the worker process exits quickly.
-
-Imported only when ``cablekit workspace`` starts its own cluster (it imports
-``distributed``, which ``cablekit --help`` does not need).
-"""
+"""Deprecated: the worker plugin is :class:`cablekit.control.batch.teardown.FreezeAtTeardown`."""
 
 from __future__ import annotations
 
-import gc
+import warnings
 from typing import Any
 
-from distributed.diagnostics.plugin import WorkerPlugin
-
-__all__ = ["FreezeAtTeardown"]
+__all__: list[str] = []
 
 
-class FreezeAtTeardown(WorkerPlugin):
-    """At the worker's close, take every object out of the garbage collector's reach.
+def __getattr__(name: str) -> Any:
+    """``FreezeAtTeardown``, with a ``DeprecationWarning`` naming its new home."""
+    if name != "FreezeAtTeardown":
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    from cablekit.control.batch.teardown import FreezeAtTeardown
 
-    The process then ends without the collections the interpreter's exit makes
-    over its imports (Dask, numpy, Pinocchio, cablekit): 0.10-0.15 s of CPU ->
-    0.01-0.02 s, on the close of every run. Only at teardown, and only on the
-    embedded cluster: a worker of a cluster given with ``--scheduler`` serves
-    others after this run, and freezing would keep their garbage forever.
-    """
-
-    name = "cablekit-freeze-at-teardown"
-
-    def teardown(self, worker: Any) -> None:
-        """Freeze the collector (``gc.freeze``); Dask calls it as the worker closes."""
-        gc.freeze()
+    warnings.warn(
+        "cablekit.commands.worker_exit.FreezeAtTeardown is deprecated; use "
+        "cablekit.control.batch.teardown.FreezeAtTeardown",
+        DeprecationWarning,
+        stacklevel=2,
+    )
+    return FreezeAtTeardown

@@ -42,11 +42,12 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from cablekit.arrays import FloatArray
-from cablekit.commands.workspace import Grid, draw_slice, plan_grid, write_cloud
 from cablekit.control import workspace
 from cablekit.control.workspace import Status, WorkspaceResult
+from cablekit.control.workspace_study import Grid, plan_grid
 from cablekit.io import new_figure, save_figure, write_table, write_text
 from cablekit.robots import CableRobot, load_robot
+from cablekit.viz.workspace import draw_slice, write_cloud
 
 DESCRIPTION = "issue 14: wrench-feasible workspace, straight vs catenary (cogiro8, cdpr6)"
 
@@ -72,7 +73,7 @@ CASES = (
 
 
 def case_grid(case: Case) -> tuple[CableRobot, Grid]:
-    """The robot and its position grid (:func:`~cablekit.commands.workspace.plan_grid`)."""
+    """The robot and its position grid (:func:`~cablekit.control.workspace_study.plan_grid`)."""
     robot = load_robot(case.robot)
     return robot, plan_grid(robot, list(case.box), case.step, list(case.rpy))
 

@@ -16,8 +16,10 @@ import zarr
 
 import cablekit
 from cablekit.cli import main
-from cablekit.commands import workspace as ws_cmd
-from cablekit.control import workspace
+from cablekit.control import batch, workspace
+from cablekit.control import workspace_study as study
+from cablekit.control.workspace_study import store as zstore
+from cablekit.viz import workspace as pictures
 
 #: A small cogiro8 grid: 15 x 11 x 5 = 825 poses with verdicts of both kinds.
 BOX = ["-7", "7", "-5", "5", "0.5", "5"]
@@ -54,11 +56,11 @@ def test_a_run_equals_the_serial_evaluation_whatever_the_chunk_size(tmp_path, ca
     assert summary["margin_N"]["min"] == pytest.approx(np.nanmin(serial.margin))
     assert 0 < summary["fraction_feasible"] < 1
     # read back in blocks of 2 chunks (256 poses, the last one partial): the same summary
-    monkeypatch.setattr(ws_cmd, "READ_BLOCK", 300)
-    grid = ws_cmd.plan_grid(cablekit.load_robot("cogiro8"), [float(v) for v in BOX], 1.0, None)
-    stats = ws_cmd.RunStats(summary["chunks"], summary["chunks_computed_this_run"],
+    monkeypatch.setattr(zstore, "READ_BLOCK", 300)
+    grid = study.plan_grid(cablekit.load_robot("cogiro8"), [float(v) for v in BOX], 1.0, None)
+    stats = study.RunStats(summary["chunks"], summary["chunks_computed_this_run"],
                             summary["poses_per_second"], summary["seconds"])  # fmt: skip
-    blocks = ws_cmd.summarize(a, grid, 1.0, stats)
+    blocks = study.summarize(a, grid, 1.0, stats)
     assert blocks.pop("margin_N") == pytest.approx(summary.pop("margin_N"), rel=1e-12)
     assert blocks == summary
     assert sorted(p.name for p in (tmp_path / "a").glob("workspace_z*.png")) == [
@@ -86,7 +88,7 @@ def test_clearance_adds_the_interference_check(tmp_path, capsys):
 
 def test_an_interrupted_run_resumes_with_only_the_missing_chunks(tmp_path, monkeypatch):
     robot = cablekit.load_robot("cogiro8")
-    grid = ws_cmd.plan_grid(robot, [float(b) for b in BOX], float(STEP), None)
+    grid = study.plan_grid(robot, [float(b) for b in BOX], float(STEP), None)
     stored = []
 
     def stop_after_three(index):
@@ -95,18 +97,18 @@ def test_an_interrupted_run_resumes_with_only_the_missing_chunks(tmp_path, monke
             raise KeyboardInterrupt  # Ctrl-C after three chunks are stored
 
     with pytest.raises(KeyboardInterrupt):
-        ws_cmd.run_workspace("cogiro8", grid, tmp_path, chunk=100, workers=1,
+        study.run_workspace("cogiro8", grid, tmp_path, chunk=100, workers=1,
                              on_chunk=stop_after_three)  # fmt: skip
     assert sorted(store(tmp_path).attrs["done_chunks"]) == sorted(stored)
     again = []
-    stats = ws_cmd.run_workspace("cogiro8", grid, tmp_path, chunk=100, workers=1,
+    stats = study.run_workspace("cogiro8", grid, tmp_path, chunk=100, workers=1,
                                  on_chunk=again.append)  # fmt: skip
     assert stats.chunks == 9 and stats.computed == 6
     assert sorted(again) == sorted(set(range(9)) - set(stored))
     serial = workspace.evaluate(robot, grid.poses(0, grid.size))
     np.testing.assert_array_equal(store(tmp_path)["margin"][:], serial.margin)
     # a finished run computes nothing
-    assert ws_cmd.run_workspace("cogiro8", grid, tmp_path, chunk=100, workers=1).computed == 0
+    assert study.run_workspace("cogiro8", grid, tmp_path, chunk=100, workers=1).computed == 0
 
 
 def test_a_killed_process_resumes_with_only_the_missing_chunks(tmp_path):
@@ -176,9 +178,9 @@ def test_a_real_scheduler_and_two_workers_through_scheduler(tmp_path):
         np.testing.assert_array_equal(store(out)["margin"][:], serial.margin)
         assert store(out).attrs["done_chunks"] == list(range(9))
         with Client(address, timeout="20s") as client:  # the tasks set the workers' heap
-            applied = client.run(lambda: ws_cmd._keep_heap.cache_info().currsize)
+            applied = client.run(lambda: batch.keep_heap.cache_info().currsize)
             assert sum(applied.values()) >= 1  # by a task, before anything here called it
-            assert list(client.run(ws_cmd._keep_heap).values()) == [True, True]
+            assert list(client.run(batch.keep_heap).values()) == [True, True]
     finally:
         for proc in reversed(procs):
             proc.terminate()
@@ -190,36 +192,36 @@ def test_the_embedded_cluster_runs_quiet_and_leaves_the_callers_settings_alone()
     import dask
     import distributed  # noqa: F401  (its import adds its settings' defaults to dask.config)
 
-    before = {key: dask.config.get(key) for key in ws_cmd.QUIET_CLUSTER}
-    assert before != ws_cmd.QUIET_CLUSTER  # Dask's defaults differ: the test can fail
-    client = ws_cmd._client(None, 1)
+    before = {key: dask.config.get(key) for key in batch.QUIET_CLUSTER}
+    assert before != batch.QUIET_CLUSTER  # Dask's defaults differ: the test can fail
+    client = batch.connect(None, 1)
     try:
-        settings = client.run(lambda: {key: dask.config.get(key) for key in ws_cmd.QUIET_CLUSTER})
+        settings = client.run(lambda: {key: dask.config.get(key) for key in batch.QUIET_CLUSTER})
     finally:
-        ws_cmd._close(client, None)
-    assert list(settings.values()) == [ws_cmd.QUIET_CLUSTER]
-    assert {key: dask.config.get(key) for key in ws_cmd.QUIET_CLUSTER} == before
+        batch.close(client, None)
+    assert list(settings.values()) == [batch.QUIET_CLUSTER]
+    assert {key: dask.config.get(key) for key in batch.QUIET_CLUSTER} == before
 
 
 def test_the_embedded_cluster_freezes_a_worker_only_at_its_teardown():
     import gc
 
-    from cablekit.commands.worker_exit import FreezeAtTeardown
+    from cablekit.control.batch.teardown import FreezeAtTeardown
 
-    client = ws_cmd._client(None, 1)
+    client = batch.connect(None, 1)
     try:
         serving = client.run(gc.get_freeze_count)
         client.unregister_worker_plugin(FreezeAtTeardown.name)  # its teardown, as at the close
         closing = client.run(gc.get_freeze_count)
     finally:
-        ws_cmd._close(client, None)
+        batch.close(client, None)
     assert list(serving.values()) == [0]  # a worker at work collects as usual
     assert all(count > 1000 for count in closing.values())  # its exit will not walk them
     assert gc.get_freeze_count() == 0  # the client's own collector is left alone
 
 
 def test_the_heap_setting_leaves_a_process_that_is_not_a_worker_alone():
-    assert ws_cmd._keep_heap() is False
+    assert batch.keep_heap() is False
 
 
 # -- bad input: one line, exit 2 -----------------------------------------------------------
@@ -248,7 +250,7 @@ def test_bad_grids_are_refused_before_any_work(tmp_path, capsys, args, message):
 def test_a_grid_larger_than_the_free_disk_is_refused_with_the_estimate(tmp_path, capsys,
                                                                        monkeypatch):  # fmt: skip
     usage = shutil.disk_usage(tmp_path)
-    monkeypatch.setattr(ws_cmd.shutil, "disk_usage", lambda _: usage._replace(free=1000))
+    monkeypatch.setattr(zstore.shutil, "disk_usage", lambda _: usage._replace(free=1000))
     assert run_cli(tmp_path) == 2
     err = capsys.readouterr().err
     assert "needs up to" in err and "GB free" in err and "larger --step" in err
@@ -261,20 +263,20 @@ def test_a_grid_larger_than_the_free_disk_is_refused_with_the_estimate(tmp_path,
      (962_780, 40_000), (10**7, 40_000)],
 )  # fmt: skip
 def test_the_default_chunk_is_the_grid_in_24_tasks_within_5000_to_40000_poses(size, chunk):
-    assert ws_cmd.default_chunk(size) == chunk
+    assert study.default_chunk(size) == chunk
 
 
 def test_without_chunk_a_run_uses_the_default_and_resumes_with_other_workers(tmp_path, capsys):
     args = ["workspace", "cogiro8", "--box", *BOX, "--step", STEP, "--out", str(tmp_path)]
     assert main([*args, "--workers", "1"]) == 0
-    assert store(tmp_path).attrs["spec"]["chunk"] == ws_cmd.default_chunk(825) == 5_000
+    assert store(tmp_path).attrs["spec"]["chunk"] == study.default_chunk(825) == 5_000
     assert "computed 1 of 1 chunks" in capsys.readouterr().out
     assert main([*args, "--workers", "2"]) == 0  # the default does not depend on --workers
     assert "computed 0 of 1 chunks" in capsys.readouterr().out
 
 
 def test_a_worker_loads_each_robot_once():
-    assert ws_cmd._robot("cogiro8") is ws_cmd._robot("cogiro8")  # not once per task
+    assert study.cached_robot("cogiro8") is study.cached_robot("cogiro8")  # not once per task
 
 
 def test_a_chunk_larger_than_the_memory_is_refused(tmp_path, capsys):
@@ -288,7 +290,7 @@ def test_an_unreachable_scheduler_is_an_error(tmp_path, capsys):
     start = time.monotonic()
     assert run_cli(tmp_path, "--scheduler", f"tcp://127.0.0.1:{_free_port()}") == 2
     # it gives up after its connect timeout (distributed's own default waits 30 s)
-    assert time.monotonic() - start < 3 * ws_cmd.CONNECT_TIMEOUT
+    assert time.monotonic() - start < 3 * batch.CONNECT_TIMEOUT
     err = capsys.readouterr().err
     assert "cannot reach the Dask scheduler at tcp://127.0.0.1:" in err
 
@@ -325,8 +327,8 @@ def test_cloud_writes_one_point_per_pose(tmp_path, capsys):
 
 
 def test_cloud_subsamples_a_large_grid_and_says_so(tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(ws_cmd, "MAX_CLOUD_POINTS", 100)
-    monkeypatch.setattr(ws_cmd, "READ_BLOCK", 300)  # read 256 poses at a time: 256 % 9 != 0
+    monkeypatch.setattr(pictures, "MAX_CLOUD_POINTS", 100)
+    monkeypatch.setattr(zstore, "READ_BLOCK", 300)  # read 256 poses at a time: 256 % 9 != 0
     assert run_cli(tmp_path, "--chunk", "128", "--cloud") == 0
     poses = np.asarray(store(tmp_path)["poses"][:])
     stride = 9  # ceil(825 / 100)

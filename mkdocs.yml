@@ -16,6 +16,7 @@ nav:
       - Robots: reference/robots.md
       - Kinematics and cable models: reference/kinematics.md
       - Control and solvers: reference/control.md
+      - Workspace studies and batch runs: reference/workspace-study.md
       - Hardware: reference/hardware.md
       - The monitor page: reference/monitor.md
       - Files: reference/io.md

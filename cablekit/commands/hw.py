@@ -623,9 +623,19 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
         "hw",
         help="check and monitor the C610 motor drives (emulated by default)",
-        description="Self-test and monitor DJI C610 ESCs over CAN (DESIGN.md section 8).",
+        description="Self-test and monitor DJI C610 ESCs over CAN: 1 Mbit/s, current commands "
+        "in frames 0x200 (ESCs 1-4) and 0x1FF (ESCs 5-8), feedback (angle, rpm, current) in "
+        "frame 0x200 + id at 1 kHz, at most 8 ESCs per bus.",
     )
     sub = parser.add_subparsers(dest="what", required=True, metavar="WHAT")
+    _add_selftest(sub)
+    _add_replay(sub)
+    _add_monitor(sub)
+    _add_budget(sub)
+
+
+def _add_selftest(sub: argparse._SubParsersAction) -> None:
+    """``hw selftest``: PASS/FAIL checks of the drives, or the emulated rig's statistics."""
     test = sub.add_parser(
         "selftest",
         help="feedback, rpm response, encoder, zero current on exit: PASS/FAIL each",
@@ -651,6 +661,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     test.add_argument("--robot", default="arm8", help="robot of --json (default arm8)")
     test.set_defaults(run=_run_selftest)
+
+
+def _add_replay(sub: argparse._SubParsersAction) -> None:
+    """``hw replay``: raw CAN logs back to the decoded columns."""
     rep = sub.add_parser(
         "replay",
         help="decode raw CAN logs (raw-<bus>.blf/.asc) back to the decoded columns",
@@ -662,6 +676,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     rep.add_argument("--robot", default="arm8", help="robot whose [hardware] maps the ESCs")
     rep.add_argument("--out", type=Path, default=None, help="CSV to write (default stdout)")
     rep.set_defaults(run=_run_replay)
+
+
+def _add_monitor(sub: argparse._SubParsersAction) -> None:
+    """``hw monitor``: decoded feedback lines, or with ``--serve`` the live page of the rig."""
     mon = sub.add_parser(
         "monitor",
         help="print decoded feedback (angle, rpm, current, travel); sends nothing; "
@@ -694,6 +712,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         default=0.0,
         help="current the emulated motors run at [A] (virtual only; default 0)",
     )
+    _serve_options(mon)
+    mon.set_defaults(run=_run_monitor)
+
+
+def _serve_options(mon: argparse.ArgumentParser) -> None:
+    """The options of ``hw monitor --serve``."""
     mon.add_argument(
         "--serve", action="store_true", help="serve the live monitor page of the whole rig"
     )
@@ -723,7 +747,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         default=None,
         help="--serve with --interface socketcan: the RS485 port of the sensors",
     )
-    mon.set_defaults(run=_run_monitor)
+
+
+def _add_budget(sub: argparse._SubParsersAction) -> None:
+    """``hw budget``: CAN bus load and RS485 sensor rates, computed."""
     bud = sub.add_parser(
         "budget",
         help="CAN bus load and RS485 sensor rates of a rig configuration (computed, no hardware)",

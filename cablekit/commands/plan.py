@@ -280,7 +280,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
         "plan",
         help="plan jerk-limited S-curve moves (one axis, or an arm's joints -> cables)",
-        description="Convolution (FIR) S-curve planning, seed 002 section (4).",
+        description="Convolution (FIR) S-curve planning, as in section (4) of the arm "
+        "design manual.",
     )
     sub = parser.add_subparsers(dest="what", required=True, metavar="WHAT")
     sc = sub.add_parser(

@@ -1,9 +1,10 @@
-"""Study ``arm``: seed 002's variable-stiffness planning and stiffness tests on arm8.
+"""Study ``arm``: the arm design manual's variable-stiffness planning and stiffness tests on arm8.
 
 Writes into ``out``:
 
-- ``arm_stiffness_map.csv`` (DESIGN.md section 4): for each of the 24 control
-  points, the IK solution (placo), its tool error
+- ``arm_stiffness_map.csv`` (columns ``N, cx, cy, cz, q1..q8, ee_err,
+  elbow_dist, k_z, trace_Kt, t1..t12``): for each of the 24 control points,
+  the IK solution (placo), its tool error
   ``ee_err = max(position error [m], orientation error [rad])``, the elbow
   distance, ``k_z``, ``trace_Kt`` and the tensions used (seed mode, 20 N);
 - ``arm_cable_space.csv``: the 12 cable displacements and speeds and the
@@ -35,7 +36,9 @@ from cablekit.io import new_figure, save_figure, write_rows, write_table
 from cablekit.kinematics.cable_space import ArmMove, plan_arm_move
 from cablekit.robots import CableRobot, load_robot
 
-DESCRIPTION = "seed 002: arm8 IK (placo), stiffness map over 24 control points, weight test"
+DESCRIPTION = (
+    "arm design manual: arm8 IK (placo), stiffness map over 24 control points, weight test"
+)
 
 #: What the seed reports (section 8 (1)-(2)).
 SEED_MAX, SEED_MAX_N = 7795.0, 20  # [N/m], [-]
@@ -151,15 +154,23 @@ def _plots(
     tests: list[tuple[str, float, WeightTest]],
     move: ArmMove,
 ) -> list[str]:
-    from matplotlib import colormaps
-    from matplotlib.cm import ScalarMappable
-    from matplotlib.colors import Normalize
-
-    files = []
-    n = np.arange(1, len(smap.points) + 1)
+    """The study's five figures into ``out``; returns their file names."""
     trace = np.array([s.trace_Kt for s in smap.stiffness])
-    kz = np.array([s.k_z for s in smap.stiffness])
+    return [
+        _plot_stiffness_vs_n(out, smap, mx, trace),
+        _plot_stiffness_contour(out, smap, trace),
+        _plot_configurations(out, robot, smap, mx, trace),
+        _plot_weight_test(out, tests),
+        _plot_cable_space(out, robot, move),
+    ]
 
+
+def _plot_stiffness_vs_n(
+    out: Path, smap: StiffnessMap, mx: StiffnessMaximum, trace: np.ndarray
+) -> str:
+    """The trace of K_t and k_z per control point, with the null-space maximum."""
+    n = np.arange(1, len(smap.points) + 1)
+    kz = np.array([s.k_z for s in smap.stiffness])
     fig = new_figure(figsize=(7, 4))
     ax = fig.subplots()
     ax.plot(n, trace, "o-", label="trace K_t (cablekit)")
@@ -174,9 +185,11 @@ def _plots(
     fig.legend(loc="lower center", ncol=4, fontsize=8)
     fig.tight_layout(rect=(0, 0.08, 1, 1))
     save_figure(fig, out / "arm_stiffness_vs_N.png", dpi=110)
-    files.append("arm_stiffness_vs_N.png")
+    return "arm_stiffness_vs_N.png"
 
-    # Control-point map: a ring around the elbow in its y-z plane, coloured by trace K_t.
+
+def _plot_stiffness_contour(out: Path, smap: StiffnessMap, trace: np.ndarray) -> str:
+    """The trace of K_t over the ring of control points around the elbow."""
     radius = float(np.linalg.norm(smap.points[0, 1:] - 0.0))
     alpha = np.arctan2(smap.points[:, 1], smap.points[:, 2])
     order = np.argsort(alpha)
@@ -199,7 +212,16 @@ def _plots(
     fig.colorbar(mesh, label="trace K_t [N/m]")
     fig.tight_layout()
     save_figure(fig, out / "arm_stiffness_contour.png", dpi=110)
-    files.append("arm_stiffness_contour.png")
+    return "arm_stiffness_contour.png"
+
+
+def _plot_configurations(
+    out: Path, robot: CableRobot, smap: StiffnessMap, mx: StiffnessMaximum, trace: np.ndarray
+) -> str:
+    """The 24 IK configurations in 3-D, coloured by trace K_t."""
+    from matplotlib import colormaps
+    from matplotlib.cm import ScalarMappable
+    from matplotlib.colors import Normalize
 
     fig = new_figure(figsize=(7, 5.5))
     ax3 = fig.add_subplot(projection="3d")
@@ -219,8 +241,11 @@ def _plots(
     ax3.legend(loc="upper left")
     fig.tight_layout()
     save_figure(fig, out / "arm_configurations.png", dpi=110)
-    files.append("arm_configurations.png")
+    return "arm_configurations.png"
 
+
+def _plot_weight_test(out: Path, tests: list[tuple[str, float, WeightTest]]) -> str:
+    """Tool sag under the test mass and the vertical stiffness, measured and analytic."""
     fig = new_figure(figsize=(10, 4))
     axes = fig.subplots(1, 2)
     big = [(f"{name}, {t_min:.3g} N min", w) for name, t_min, w in tests if w.mass == MASS]
@@ -242,8 +267,11 @@ def _plots(
     fig.suptitle("virtual weight test")
     fig.tight_layout()
     save_figure(fig, out / "arm_weight_test.png", dpi=110)
-    files.append("arm_weight_test.png")
+    return "arm_weight_test.png"
 
+
+def _plot_cable_space(out: Path, robot: CableRobot, move: ArmMove) -> str:
+    """Cable displacements and speeds of the move to the best configuration."""
     c = move.cables
     fig = new_figure(figsize=(8, 6))
     axes = fig.subplots(2, 1, sharex=True)
@@ -257,8 +285,7 @@ def _plots(
     axes[0].set_title("move q = 0 -> best configuration: cable space (seed Fig. 8-9)")
     fig.tight_layout()
     save_figure(fig, out / "arm_cable_space.png", dpi=110)
-    files.append("arm_cable_space.png")
-    return files
+    return "arm_cable_space.png"
 
 
 def run(out: Path, plots: bool = True) -> str:
@@ -304,7 +331,7 @@ def run(out: Path, plots: bool = True) -> str:
         )
 
     lines = [
-        "arm8 variable-stiffness study (seed 002)",
+        "arm8 variable-stiffness study (the arm design manual)",
         f"  IK (placo): {sum(r.converged for r in smap.ik)}/24 converged, max tool error "
         f"{ee:.1e} m|rad, max |q| = {q_max:.5f} rad (limit {limit:.4f} rad = 35 deg), "
         f"map {smap.seconds * 1e3:.0f} ms",
@@ -327,7 +354,7 @@ def run(out: Path, plots: bool = True) -> str:
         f"{move.limiting_cable}, peak motor {np.abs(move.cables.motor_rpm).max():.0f} rpm",
         "  why the numbers differ from the seed: its hole coordinates (eqs. 3-8) are garbled",
         "  and its cable stiffness, routing and weight-test pose are not given; cablekit uses",
-        "  DESIGN.md's routing, EA = 2.8e4 N, l_drive = 0.5 m and an EA independent of the",
+        "  the arm8 spec's routing, EA = 2.8e4 N, l_drive = 0.5 m and an EA independent of the",
         "  tension, so more pretension lowers the stiffness (the tension term of eq. 43 softens",
         "  a U-joint chain that the cables compress) instead of raising it as the prototype's",
         "  wire rope did; and 20 N in every cable (seed mode) does not balance gravity.",

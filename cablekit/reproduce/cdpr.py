@@ -1,7 +1,9 @@
-"""Study ``cdpr``: seed 000's large-span CDPR with straight and catenary cables.
+"""Study ``cdpr``: the large-span CDPR of Yan & Shang 2015 with straight and catenary cables.
 
-Runs the seed trajectory (DESIGN.md section 5) on cdpr6 with both cable
-models and writes ``cdpr_circle.csv`` (columns of DESIGN.md section 4),
+Runs the paper's circle at z = 150 m (:func:`seed_trajectory`) on cdpr6 with both cable
+models and writes ``cdpr_circle.csv`` (columns ``t``, the pose, then per model and cable the
+tensions and lengths: ``T1..T6, L1..L6`` straight; ``Tc1..Tc6``, ``TcA1..TcA6``,
+``H1..H6``, ``Lc1..Lc6`` catenary: platform end, anchor end, horizontal, arc),
 ``cdpr_summary.json`` and the plots that correspond to the paper's figures.
 It also runs the redundant case, cogiro8 (8 cables, 100...5000 N) on a
 horizontal circle of radius 2 m at z = 2 m with period 10 s and identity
@@ -25,7 +27,7 @@ from cablekit.io import new_figure, save_figure, write_table, write_text
 from cablekit.kinematics.cables import Catenary
 from cablekit.robots import load_robot
 
-DESCRIPTION = "seed 000: cdpr6 inverse dynamics, straight vs catenary cables (+ cogiro8)"
+DESCRIPTION = "Yan & Shang 2015: cdpr6 inverse dynamics, straight vs catenary cables (+ cogiro8)"
 
 
 #: Time step of the seed trajectory [s].
@@ -43,7 +45,7 @@ PAPER_CLAIMS = {
 
 
 def seed_trajectory(step: float = SEED_STEP) -> tuple[FloatArray, ...]:
-    """Seed 000's circle: t, q, v, a with q = [x, y, z, yaw, pitch, roll].
+    """The circle of Yan & Shang 2015: t, q, v, a with q = [x, y, z, yaw, pitch, roll].
 
     x = 20 + 3 sin(0.1 t), y = 20 + 3 cos(0.1 t), z = 150 m, roll = -pi,
     pitch = yaw = 0, t in [0, 20 pi] s; v and a are the exact derivatives.

@@ -1,6 +1,6 @@
 """Study ``forward``: the pose from cable lengths, and the robots driven by them.
 
-1. cdpr6 on seed 000's circle (629 poses, 0.1 s apart): inverse dynamics
+1. cdpr6 on the circle of Yan & Shang 2015 (629 poses, 0.1 s apart): inverse dynamics
    (straight and catenary cables) gives each cable's unstretched length;
    forward kinematics from those lengths, with the motion's inertial
    wrench, gives the pose and the tensions back (``forward_roundtrip.csv``:
@@ -46,9 +46,7 @@ from cablekit.kinematics.cables import CableModel, Catenary, Elastic
 from cablekit.reproduce.cdpr import cogiro_trajectory, seed_trajectory
 from cablekit.robots import CableRobot, load_robot
 
-DESCRIPTION = (
-    "issue 11: forward kinematics round trip and open-loop simulation (cdpr6, cogiro8, arm8)"
-)
+DESCRIPTION = "forward kinematics round trip and open-loop simulation (cdpr6, cogiro8, arm8)"
 
 
 #: Steel's density [kg/m^3] and Young's modulus [Pa] (ASSUMED for cdpr6's ropes).

@@ -1,6 +1,6 @@
 """Study ``scenes``: meshcat scenes of every robot, written as ``scene_*.html``.
 
-- ``scene_cdpr6.html``: cdpr6 at the start of seed 000's circle, catenary cables;
+- ``scene_cdpr6.html``: cdpr6 at the start of the circle of Yan & Shang 2015, catenary cables;
 - ``scene_cdpr6_platform.html``: the same, framed on the platform (its frustum);
 - ``scene_cdpr6_circle.html``: cdpr6 along the whole circle (sagging cables animated);
 - ``scene_cogiro8.html``: cogiro8 at rest;

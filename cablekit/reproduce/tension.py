@@ -1,4 +1,4 @@
-"""Study ``tension``: seed 002's cable-tension experiments on the emulated hardware.
+"""Study ``tension``: the arm design manual's cable-tension experiments on the emulated hardware.
 
 The seed (section 8, "拉力控制实验", Fig. 17) pulls one cable with its motor
 under position-based impedance control and reports:
@@ -44,7 +44,9 @@ from cablekit.hardware.loop import LoopStatus, TensionInput, TensionLoop
 from cablekit.hardware.plant import CableRig, arm8_cable_stiffness
 from cablekit.io import atomic_write, format_rows, new_figure, save_figure
 
-DESCRIPTION = "seed 002: tension hold and steps, admittance loop on the emulated C610 (1 kHz)"
+DESCRIPTION = (
+    "arm design manual: tension hold and steps, admittance loop on the emulated C610 (1 kHz)"
+)
 
 #: What the seed reports (section 8 (4), Fig. 17).
 SEED_HOLD = 4.0  # [N]
@@ -261,7 +263,8 @@ def run(out: Path, plots: bool = True) -> str:
     seconds = hold.seconds + steps.seconds
     m = admittance(k)
     lines = [
-        f"tension control study (seed 002, Fig. 17): cable {CABLE} of arm8, k = {k:.0f} N/m; "
+        f"tension control study (the arm design manual, Fig. 17): cable {CABLE} of arm8, "
+        f"k = {k:.0f} N/m; "
         f"admittance M = {m.mass:.1f} kg, D = {m.damping:.0f} N s/m, K = 0; 1 kHz",
         f"  hold 4 N: sensor error {err_meas[quiet].min():+.3f}..{err_meas[quiet].max():+.3f} N "
         f"(rms {err_meas[quiet].std():.3f}), true error {err_true[quiet].min():+.4f}.."

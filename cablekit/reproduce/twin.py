@@ -1,4 +1,4 @@
-"""Study ``twin``: seed 002's experiments, closed loop, on the simulated arm.
+"""Study ``twin``: the arm design manual's experiments, closed loop, on the simulated arm.
 
 The whole controller stack (:class:`~cablekit.control.arm_control.ArmController`:
 S-curve cable references, per-motor position and speed loops, impedance on
@@ -53,7 +53,9 @@ from cablekit.io import new_figure, save_figure, write_rows, write_table, write_
 from cablekit.kinematics import plan_arm_move
 from cablekit.robots import load_robot
 
-DESCRIPTION = "seed 002: the closed-loop twin (speeds, tension, static and dynamic stiffness)"
+DESCRIPTION = (
+    "arm design manual: the closed-loop twin (speeds, tension, static and dynamic stiffness)"
+)
 
 
 RATE = 500.0  #: [Hz] loop rate

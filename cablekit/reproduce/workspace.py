@@ -49,7 +49,7 @@ from cablekit.io import new_figure, save_figure, write_table, write_text
 from cablekit.robots import CableRobot, load_robot
 from cablekit.viz.workspace import draw_slice, write_cloud
 
-DESCRIPTION = "issue 14: wrench-feasible workspace, straight vs catenary (cogiro8, cdpr6)"
+DESCRIPTION = "wrench-feasible workspace, straight vs catenary (cogiro8, cdpr6)"
 
 
 #: The cable models compared.

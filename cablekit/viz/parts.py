@@ -12,7 +12,7 @@ chain of cylinder segments that follows the changing shape).
 
 What is drawn follows :func:`robot_kind`: ``"platform"`` (the fixed anchors
 and posts, the platform — cdpr6: a frustum whose rims pass through the
-attachment circles, as in seed 000's Fig. 1; others: the convex hull of
+attachment circles, as in Fig. 1 of Yan & Shang 2015; others: the convex hull of
 the attachments —, the attachments), ``"arm"`` (discs, links, universal
 joints and the tool of the arm spec's modules) or ``"serial"`` (a skeleton
 of the joints).

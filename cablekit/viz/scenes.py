@@ -56,7 +56,7 @@ class Trajectory(NamedTuple):
 
 
 def seed_circle(samples: int = 121) -> Trajectory:
-    """Seed 000's circle, with its exact velocities and accelerations.
+    """The circle of Yan & Shang 2015, with its exact velocities and accelerations.
 
     x = 20 + 3 sin(0.1 t), y = 20 + 3 cos(0.1 t), z = 150 m, roll = -pi,
     for t in [0, 20 pi] s.

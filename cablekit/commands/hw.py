@@ -39,28 +39,39 @@ is refused (worst case > 100 % or nominal > 90 %, or a sensor rate below
 from __future__ import annotations
 
 import argparse
-import itertools
 import math
-import os
-import signal
-import threading
-import time
-from collections.abc import Callable, Iterator, Sequence
-from contextlib import contextmanager
 from pathlib import Path
-from typing import TYPE_CHECKING, NamedTuple
 
 from cablekit.commands import finite
-from cablekit.errors import CablekitError, HardwareError
-
-if TYPE_CHECKING:
-    import can
-
-    from cablekit.hardware.emulator import C610Emulator
-    from cablekit.hardware.motors import C610Group
-    from cablekit.robots import CableRobot
+from cablekit.commands.hw_drives import (
+    DT,
+    INTERFACES,
+    MAX_SELFTEST,
+    Check,
+    Drives,
+    open_drives,
+    rig_robot,
+    rig_selftest,
+    selftest,
+)
+from cablekit.commands.hw_monitor import (
+    MAX_MONITOR,
+    MAX_RATE,
+    MONITOR_DURATION,
+    ServeOptions,
+    check_monitor_options,
+    run_monitor,
+    serve_options,
+)
+from cablekit.errors import HardwareError
 
 __all__ = [
+    "DT",
+    "INTERFACES",
+    "MAX_MONITOR",
+    "MAX_RATE",
+    "MAX_SELFTEST",
+    "MONITOR_DURATION",
     "Check",
     "Drives",
     "ServeOptions",
@@ -72,237 +83,6 @@ __all__ = [
     "serve_options",
 ]
 
-INTERFACES = ("virtual", "socketcan")
-DT = 1e-3  #: [s] the drives' feedback period
-MAX_SELFTEST = 3600.0  #: [s] longest ``--duration`` of ``hw selftest``
-MAX_MONITOR = 86400.0  #: [s] longest ``--duration`` of ``hw monitor``
-MAX_RATE = 1.0 / DT  #: [lines/s] ``hw monitor --rate``: at most one line per feedback sample
-MONITOR_DURATION = 1.0  #: [s] default ``--duration`` of ``hw monitor`` (printing)
-_channels = itertools.count()
-
-
-class Check(NamedTuple):
-    """One self-test result."""
-
-    name: str
-    passed: bool
-    detail: str
-
-
-class Drives(NamedTuple):
-    """An open bus of drives: the group, one-sample ``tick``, the emulator if virtual."""
-
-    motors: C610Group
-    tick: Callable[[], None]
-    emulator: C610Emulator | None
-
-
-@contextmanager
-def open_drives(
-    interface: str, channel: str | None, esc_ids: Sequence[int], *, commanding: bool = True
-) -> Iterator[Drives]:
-    """Open the bus (and, for ``virtual``, an emulator on it); shut everything down after.
-
-    ``commanding=False`` (a monitor that sends nothing): the drives' currents
-    are another writer's, so a drive away from our (never sent) zero command
-    is not one that ignores its commands.
-
-    Raises:
-        HardwareError: The bus cannot be opened (with the interface, channel and reason).
-    """
-    import can
-
-    from cablekit.hardware.emulator import C610Emulator
-    from cablekit.hardware.motors import C610Group
-
-    buses: list[can.BusABC] = []
-    emulator = None
-    try:
-        if interface == "virtual":
-            name = channel or f"cablekit-hw-{os.getpid()}-{next(_channels)}"
-            host = can.Bus(interface="virtual", channel=name)
-            drives = can.Bus(interface="virtual", channel=name, preserve_timestamps=True)
-            buses += [host, drives]
-            emulator = C610Emulator(drives, esc_ids)
-        elif interface == "socketcan":
-            if not channel:
-                raise CablekitError("--interface socketcan needs --channel (e.g. can0)")
-            host = can.Bus(interface="socketcan", channel=channel)
-            buses.append(host)
-        else:
-            raise CablekitError(f"unknown interface {interface!r}; valid: {', '.join(INTERFACES)}")
-    except (OSError, can.CanError) as exc:
-        for bus in buses:
-            bus.shutdown()
-        raise HardwareError(f"cannot open {interface} channel {channel!r}: {exc}") from None
-
-    # Ctrl-C stops the run at the next sample, never inside the bus or the
-    # emulator (an exception raised while they hold a lock can leave the
-    # process blocked): the handler only records it, tick() raises it.
-    interrupted = [False]
-
-    def on_sigint(signum: int, frame: object) -> None:
-        interrupted[0] = True
-
-    def tick() -> None:
-        if interrupted[0]:
-            raise KeyboardInterrupt
-        if emulator is not None:
-            emulator.step(DT)
-
-    in_main = threading.current_thread() is threading.main_thread()
-    previous = signal.signal(signal.SIGINT, on_sigint) if in_main else None
-    try:
-        clock = time.time if emulator is None else emulator.clock  # emulated feedback: its time
-        ignored_after = 100 if commanding else None  # reads away from the command: a fault
-        group = C610Group(host, esc_ids, timeout=0.05, clock=clock, ignored_after=ignored_after)
-        yield Drives(group, tick, emulator)
-    finally:
-        for bus in buses:
-            bus.shutdown()
-        if in_main:
-            signal.signal(signal.SIGINT, previous)
-
-
-def selftest(drives: Drives, current: float = 0.5, duration: float = 0.2) -> list[Check]:
-    """Run the checks (see the module docstring); the motors end at zero current.
-
-    Args:
-        drives: The open drives.
-        current: Test current [A] (0 < current <= 10).
-        duration: How long the current is applied [s] (0 < duration <= :data:`MAX_SELFTEST`).
-
-    Raises:
-        HardwareError: ``current`` or ``duration`` out of range (NaN included).
-    """
-    from cablekit.hardware.c610 import MAX_CURRENT
-
-    if not 0 < current <= MAX_CURRENT:
-        raise CablekitError(f"test current {current!r} A; valid: 0 < current <= {MAX_CURRENT:g}")
-    if not 0 < duration <= MAX_SELFTEST:
-        raise CablekitError(
-            f"--duration {duration!r} s is not valid; valid: 0 < duration <= {MAX_SELFTEST:g} s"
-        )
-    motors, tick = drives.motors, drives.tick
-    checks: list[Check] = []
-    ids = motors.esc_ids
-    try:
-        with motors:
-            motors.stop()
-            tick()
-            motors.read_feedback()
-            checks.append(Check("feedback", True, f"a frame from every ESC {ids}"))
-            motors.home()
-            samples = max(1, int(round(duration / DT)))
-            for _ in range(samples):
-                motors.send_currents([current] * len(ids))
-                tick()
-                feedback = motors.read_feedback()
-            rpms = {esc: feedback[esc].rpm for esc in ids}
-            slow = [esc for esc, rpm in rpms.items() if rpm <= 0]
-            checks.append(
-                Check(
-                    "rpm responds",
-                    not slow,
-                    f"rotor rpm after {current:g} A for {samples * DT:g} s: "
-                    + ", ".join(f"ESC {esc} {rpm:+d}" for esc, rpm in rpms.items())
-                    + (f"; not turning forward: {slow}" if slow else ""),
-                )
-            )
-            travel = dict(zip(ids, motors.travel()))
-            back = [esc for esc, x in travel.items() if x <= 0]
-            checks.append(
-                Check(
-                    "encoder",
-                    not back,
-                    "travel "
-                    + ", ".join(f"ESC {esc} {x * 1e6:+.1f} um" for esc, x in travel.items()),
-                )
-            )
-    except HardwareError as exc:
-        checks.append(Check("drives answer", False, str(exc)))
-    checks.append(_zero_check(drives))
-    return checks
-
-
-def _zero_check(drives: Drives) -> Check:
-    """After the group's exit: the drives report (and, emulated, hold) zero current."""
-    motors, tick = drives.motors, drives.tick
-    try:
-        tick()
-        feedback = motors.read_feedback()
-    except HardwareError as exc:
-        return Check("zero on exit", False, str(exc))
-    reported = {esc: fb.current for esc, fb in feedback.items()}
-    passed = all(abs(i) <= 0.05 for i in reported.values())
-    detail = "reported current " + ", ".join(f"ESC {e} {i:+.3f} A" for e, i in reported.items())
-    if drives.emulator is not None:
-        held = [m.current for m in drives.emulator.motors.values()]
-        passed = passed and all(i == 0.0 for i in held)
-        detail += "; emulator holds " + ", ".join(f"{i:g}" for i in held) + " A"
-    return Check("zero on exit", passed, detail)
-
-
-def rig_selftest(
-    robot: str | CableRobot = "arm8", duration: float = 2.0, rate_hz: float = 500.0
-) -> dict:
-    """Run the whole emulated rig of ``robot`` holding 5 N, then e-stop it; the statistics.
-
-    Keys: ``motors, buses, cycles, period_ms, period_p50_ms, period_jitter_p99_ms,
-    overruns, missed_feedback, estop_latency_ms, bus_load`` (bus -> nominal
-    fraction), ``sensor_rate_hz`` (cable -> samples per second), ``status``,
-    ``fault``, ``realtime`` (task -> its
-    :class:`~cablekit.hardware.realtime.RealtimeGrant` as a dict: ``policy``,
-    ``priority``, ``memory_locked``, ``cpus``, ``refused``).
-    """
-    from cablekit.hardware import HoldTension, LoopRunner, Rig
-
-    with Rig.from_spec(robot, rate_hz=rate_hz) as rig:
-        for poller in rig.pollers:
-            poller.wait_ready(5.0)
-        before = {c: s.samples for c, s in rig.sensors.items()}
-        runner = LoopRunner(rig, HoldTension(5.0), rate_hz)
-        timer = threading.Timer(duration, runner.estop, ("selftest end",))
-        start = time.perf_counter()
-        timer.start()
-        result = runner.run(duration + 1.0)
-        elapsed = time.perf_counter() - start
-        timer.cancel()
-        rates = {c: (s.samples - before[c]) / elapsed for c, s in rig.sensors.items()}
-        return {
-            "motors": sum(len(g.esc_ids) for g in rig.groups.values()),
-            "buses": len(rig.groups),
-            "cycles": result.cycles,
-            "period_ms": 1e3 / rate_hz,
-            "period_p50_ms": result.period_p50 * 1e3,
-            "period_jitter_p99_ms": result.jitter_p99 * 1e3,
-            "overruns": result.overruns,
-            "missed_feedback": result.missed_feedback,
-            "estop_latency_ms": None
-            if result.estop_latency is None
-            else result.estop_latency * 1e3,
-            "bus_load": {bus: load.nominal for bus, load in rig.bus_loads.items()},
-            "bus_load_worst_case": {bus: load.worst_case for bus, load in rig.bus_loads.items()},
-            "sensor_rate_hz": rates,
-            "status": result.status.value,
-            "fault": result.fault,
-            "realtime": {who: grant.as_dict() for who, grant in rig.realtime.items()},
-        }
-
-
-def _rig_robot(name: str) -> CableRobot:
-    """The robot of ``--robot``; one without a ``[hardware]`` table is bad input (exit 2)."""
-    from cablekit.robots import load_robot
-
-    robot = load_robot(name)
-    if robot.hardware is None:
-        raise CablekitError(
-            f"--robot {name!r} has no [hardware] table in its spec; valid: a spec with "
-            "[hardware] (buses and each cable's bus, esc, sensor_line, sensor_unit; see the "
-            "bundled arm8)"
-        )
-    return robot
-
 
 def _run_selftest(args: argparse.Namespace) -> int:
     from cablekit.hardware.realtime import RealtimeGrant
@@ -312,7 +92,7 @@ def _run_selftest(args: argparse.Namespace) -> int:
         import json
 
         duration = args.duration if args.duration != 0.2 else 2.0
-        report = rig_selftest(_rig_robot(args.robot), duration)
+        report = rig_selftest(rig_robot(args.robot), duration)
         args.json.write_text(json.dumps(report, indent=2) + "\n")
         print(
             f"rig selftest: {report['motors']} motors on {report['buses']} buses, "
@@ -331,176 +111,6 @@ def _run_selftest(args: argparse.Namespace) -> int:
     failed = sum(not c.passed for c in checks)
     print(f"{len(checks) - failed} passed, {failed} failed")
     return 1 if failed else 0
-
-
-def check_monitor_options(args: argparse.Namespace) -> None:
-    """Check the options of the printing ``hw monitor`` (``--duration`` defaults to 1 s here).
-
-    Raises:
-        CablekitError: An option out of its range (exit code 2), naming it and the range.
-    """
-    from cablekit.hardware.c610 import MAX_CURRENT
-
-    if args.duration is None:
-        args.duration = MONITOR_DURATION
-    finite(args.duration, "--duration", f"0 < s <= {MAX_MONITOR:g} s", 0.0, MAX_MONITOR)
-    finite(args.rate, "--rate", f"0 < lines/s <= {MAX_RATE:g}", 0.0, MAX_RATE)
-    if not abs(args.current) <= MAX_CURRENT:
-        raise CablekitError(
-            f"--current {args.current!r} A is not valid; valid: -{MAX_CURRENT:g}..{MAX_CURRENT:g} A"
-        )
-    if args.current and args.interface != "virtual":
-        raise CablekitError("--current drives the emulated motors only (--interface virtual)")
-
-
-def _run_monitor(args: argparse.Namespace) -> int:
-    if args.serve:
-        return _serve(args)
-    check_monitor_options(args)
-    every = max(1, int(round(1.0 / (args.rate * DT))))
-    samples = int(math.ceil(args.duration / DT))
-    # the monitor sends nothing: what the drives run at is another writer's (here the
-    # emulator's --current), not a command of ours they could be ignoring
-    with open_drives(args.interface, args.channel, args.esc, commanding=False) as drives:
-        if drives.emulator is not None:
-            for motor in drives.emulator.motors.values():
-                motor.current = args.current
-        start = time.monotonic()
-        for k in range(samples):
-            drives.tick()
-            feedback = drives.motors.read_feedback()
-            if k % every == 0 or k == samples - 1:
-                travel = dict(zip(drives.motors.esc_ids, drives.motors.travel()))
-                for esc, fb in feedback.items():
-                    print(
-                        f"t={k * DT:7.3f} s  ESC {esc}: angle {fb.angle:4d}  rpm {fb.rpm:+6d}  "
-                        f"current {fb.current:+7.3f} A  travel {travel[esc] * 1e3:+9.5f} mm"
-                    )
-        elapsed = time.monotonic() - start
-    print(f"{samples} feedback samples from {len(args.esc)} ESC(s) in {elapsed:.2f} s")
-    return 0
-
-
-class ServeOptions(NamedTuple):
-    """The checked options of ``hw monitor --serve``.
-
-    Attributes:
-        robot: The robot whose rig runs (its spec has a ``[hardware]`` table).
-        duration: How long the page is served [s].
-        loop_rate: The loop's rate [Hz].
-        tension: The tension the loop holds [N].
-        port: TCP port (0: any free one).
-        address: Address to listen on (it resolves).
-    """
-
-    robot: CableRobot
-    duration: float
-    loop_rate: float
-    tension: float
-    port: int
-    address: str
-
-
-def serve_options(args: argparse.Namespace) -> ServeOptions:
-    """Check the options of ``hw monitor --serve`` before anything is opened.
-
-    Raises:
-        CablekitError: An option out of its range (exit code 2), naming it and the range.
-    """
-    from cablekit.hardware.monitor import check_address
-    from cablekit.hardware.runner import MAX_RATE as MAX_LOOP_RATE
-    from cablekit.robots import load_robot
-
-    duration = MAX_MONITOR if args.duration is None else args.duration
-    finite(duration, "--duration", f"0 < s <= {MAX_MONITOR:g} s", 0.0, MAX_MONITOR)
-    finite(args.loop_rate, "--loop-rate", f"0 < Hz <= {MAX_LOOP_RATE:g}", 0.0, MAX_LOOP_RATE)
-    if not 0 <= args.port <= 65535:
-        raise CablekitError(f"--port {args.port}; valid: 0..65535 (0: any free port)")
-    check_address(args.address, "--address")  # the server warns if it is not loopback
-    robot = load_robot(args.robot)
-    if robot.hardware is None:
-        raise CablekitError(
-            f"--robot {args.robot!r} has no [hardware] table in its spec; valid: a spec with "
-            "[hardware] (buses and each cable's bus, esc, sensor_line, sensor_unit; see arm8)"
-        )
-    low = max(c.tension_min for c in robot.cables)
-    high = min(c.tension_max for c in robot.cables)
-    if not low <= args.tension <= high:
-        raise CablekitError(
-            f"--tension {args.tension!r} N is not valid; valid: {low:g}..{high:g} N (the "
-            f"tension_min..tension_max of {robot.name}'s cables)"
-        )
-    return ServeOptions(robot, duration, args.loop_rate, args.tension, args.port, args.address)
-
-
-def _serve(args: argparse.Namespace) -> int:
-    """``hw monitor --serve``: the rig under a loop runner and the live page until the end."""
-    from cablekit.hardware import HoldTension, Rig
-    from cablekit.hardware.monitor import INSTALL_HINT, Monitor, make_server
-
-    checked = serve_options(args)
-    duration = checked.duration
-    try:
-        from tornado.ioloop import IOLoop
-    except ImportError:
-        raise HardwareError(INSTALL_HINT) from None
-    options: dict = {"rate_hz": checked.loop_rate}
-    if args.interface != "virtual":
-        options.update(can_interface=args.interface, serial=args.serial)
-    with Rig.from_spec(checked.robot, **options) as rig:
-        for poller in rig.pollers:
-            poller.wait_ready(5.0)
-        monitor = Monitor(rig, HoldTension(checked.tension), checked.loop_rate, run_for=duration)
-        loop = IOLoop(make_current=False)
-        servers = []
-
-        async def begin() -> None:
-            served = make_server(monitor, checked.port, checked.address, io_loop=loop)
-            servers.append(served.server)
-            print(
-                f"monitor of {rig.name} ({len(rig.cables)} cables, {checked.loop_rate:g} Hz) "
-                f"for {duration:g} s; Ctrl-C e-stops; open (the token is this run's, keep it "
-                f"private):\n    {served.url}",
-                flush=True,
-            )
-            if args.start:
-                monitor.start()
-            loop.call_later(duration, loop.stop)
-
-        def on_signal(signum: int, frame: object) -> None:
-            monitor.estop(signal.Signals(signum).name)
-            loop.add_callback_from_signal(loop.stop)
-
-        in_main = threading.current_thread() is threading.main_thread()
-        previous = {}
-        if in_main:
-            for sig in (signal.SIGINT, signal.SIGTERM):
-                previous[sig] = signal.signal(sig, on_signal)
-        try:
-            loop.run_sync(begin)
-            loop.start()
-        finally:
-            for sig, handler in previous.items():
-                signal.signal(sig, handler)
-            for server in servers:
-                server.stop()
-            monitor.close()
-            loop.close(all_fds=True)
-        state = monitor.state()
-    result = state.result
-    summary = f"monitor: {state.status}"
-    if result is not None:
-        summary += (
-            f", {result.cycles} cycles, period p50 {result.period_p50 * 1e3:.3f} ms, "
-            f"p99 {result.period_p99 * 1e3:.3f} ms, {result.overruns} overruns, "
-            f"{result.missed_feedback} missed feedback"
-        )
-        if result.estop_latency is not None:
-            summary += f", e-stop latency {result.estop_latency * 1e3:.3f} ms"
-        if result.fault:
-            summary += f", fault: {result.fault}"
-    print(summary)
-    return 1 if state.fault or monitor.error is not None else 0
 
 
 def _run_budget(args: argparse.Namespace) -> int:
@@ -567,8 +177,8 @@ def _run_replay(args: argparse.Namespace) -> int:
 
     from cablekit.hardware.telemetry import raw_logs, replay
 
-    hardware = _rig_robot(args.robot).hardware
-    assert hardware is not None  # checked by _rig_robot
+    hardware = rig_robot(args.robot).hardware
+    assert hardware is not None  # checked by rig_robot
     columns, table = replay(raw_logs(args.files), hardware)
     out = args.out.open("w", newline="") if args.out else sys.stdout
     try:
@@ -713,7 +323,7 @@ def _add_monitor(sub: argparse._SubParsersAction) -> None:
         help="current the emulated motors run at [A] (virtual only; default 0)",
     )
     _serve_options(mon)
-    mon.set_defaults(run=_run_monitor)
+    mon.set_defaults(run=run_monitor)
 
 
 def _serve_options(mon: argparse.ArgumentParser) -> None:

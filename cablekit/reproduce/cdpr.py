@@ -1,8 +1,8 @@
 """Study ``cdpr``: the large-span CDPR of Yan & Shang 2015 with straight and catenary cables.
 
 Runs the paper's circle at z = 150 m (:func:`seed_trajectory`) on cdpr6 with both cable
-models and writes ``cdpr_circle.csv`` (columns ``t``, the pose, then per model and cable the
-tensions and lengths: ``T1..T6, L1..L6`` straight; ``Tc1..Tc6``, ``TcA1..TcA6``,
+models and writes ``cdpr_circle.csv`` (columns ``t, x, y, z, roll, pitch, yaw``, then per cable
+the tensions and lengths: ``T1..T6, L1..L6`` straight; ``Tc1..Tc6``, ``TcA1..TcA6``,
 ``H1..H6``, ``Lc1..Lc6`` catenary: platform end, anchor end, horizontal, arc),
 ``cdpr_summary.json`` and the plots that correspond to the paper's figures.
 It also runs the redundant case, cogiro8 (8 cables, 100...5000 N) on a

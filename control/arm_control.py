@@ -57,11 +57,11 @@ from numpy.typing import ArrayLike
 
 from cablekit.arrays import FloatArray
 from cablekit.control.admittance import Admittance
+from cablekit.control.measurements import Measurements
 from cablekit.control.stiffness import balancing_tensions, elastic_cables, stiffness
 from cablekit.errors import CommandRangeError, StiffnessError
 
 if TYPE_CHECKING:
-    from cablekit.hardware.rig import Measurements
     from cablekit.robots import CableRobot
 
 __all__ = [

@@ -1,5 +1,6 @@
 """Motor and sensor drivers, emulators, the control loop and logging."""
 
+from cablekit.control.measurements import Measurements
 from cablekit.hardware import budget, c610
 from cablekit.hardware.emulator import C610Emulator, EmulatedGroup
 from cablekit.hardware.log import CsvLog
@@ -13,7 +14,7 @@ from cablekit.hardware.loop import (
 from cablekit.hardware.motors import C610Group, MotorGroup
 from cablekit.hardware.plant import CablePlant, CableRig, SimulatedTensionSensor
 from cablekit.hardware.polling import PolledSensor, SensorPoller
-from cablekit.hardware.rig import Drive, Measurements, Rig, SensorSlot
+from cablekit.hardware.rig import Drive, Rig, SensorSlot
 from cablekit.hardware.runner import (
     Controller,
     HoldPosition,

@@ -46,9 +46,10 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from cablekit.control.measurements import Measurements
 from cablekit.errors import CablekitError, HardwareError
 from cablekit.hardware.emulator import EmulatedGroup
-from cablekit.hardware.rig import Measurements, Rig
+from cablekit.hardware.rig import Rig
 from cablekit.hardware.runner import Controller, LoopRunner, RunResult
 
 if TYPE_CHECKING:

@@ -58,6 +58,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from cablekit.arrays import FloatArray
+from cablekit.control.measurements import Measurements
 from cablekit.errors import (
     CablekitWarning,
     CommandRangeError,
@@ -102,26 +103,6 @@ class SensorSlot(NamedTuple):
 
     line: int
     unit: int
-
-
-class Measurements(NamedTuple):
-    """One sample of every cable, in spec cable order.
-
-    Attributes:
-        travel: Lead-screw nut travel since homing [m] (pulling in is positive).
-        speed: Its rate [m/s].
-        current: Torque current the drives report [A].
-        tension: Newest tension sample [N].
-        tension_age: Age of that sample [s].
-        missed: Drives without a new feedback frame since the previous read [-].
-    """
-
-    travel: FloatArray
-    speed: FloatArray
-    current: FloatArray
-    tension: FloatArray
-    tension_age: FloatArray
-    missed: int
 
 
 class Rig(Closing):

@@ -75,8 +75,9 @@ from typing import NamedTuple, Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from cablekit.control.measurements import Measurements
 from cablekit.errors import HardwareError
-from cablekit.hardware.rig import Measurements, Rig
+from cablekit.hardware.rig import Rig
 from cablekit.hardware.telemetry import Telemetry
 from cablekit.hardware.watchdog import Deadline
 

@@ -43,7 +43,8 @@ from cablekit.hardware.closing import Closing
 if TYPE_CHECKING:
     import can
 
-    from cablekit.hardware.rig import Measurements, Rig
+    from cablekit.control.measurements import Measurements
+    from cablekit.hardware.rig import Rig
     from cablekit.robots.spec import HardwareSpec
 
 __all__ = ["CAN_QUANTITIES", "QUANTITIES", "Telemetry", "decoded_columns", "raw_logs", "replay"]

@@ -15,6 +15,7 @@ from cablekit.hardware.motors import C610Group, MotorGroup
 from cablekit.hardware.plant import CablePlant, CableRig, SimulatedTensionSensor
 from cablekit.hardware.polling import PolledSensor, SensorPoller
 from cablekit.hardware.rig import Drive, Rig, SensorSlot
+from cablekit.hardware.rig_config import RigConfig
 from cablekit.hardware.runner import (
     Controller,
     HoldPosition,
@@ -46,6 +47,7 @@ __all__ = [
     "LoopRunner",
     "Measurements",
     "Rig",
+    "RigConfig",
     "RunResult",
     "RunStatus",
     "SensorSlot",

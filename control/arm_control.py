@@ -1,6 +1,7 @@
 """The arm's controller stack: cable references, per-motor loops, impedance and stiffening.
 
-Seed 002 (sections 4-5, Fig. 13) drives each of the 12 cables with a
+The variable-stiffness arm's design manual (the arm arm8 models; its
+sections 4-5, Fig. 13) drives each of the 12 cables with a
 position-based impedance controller around a position loop, the cable
 speeds planned as convolution S-curves. :class:`ArmController` is that
 stack as one :class:`~cablekit.hardware.Controller` (``(t, measurements)
@@ -16,7 +17,7 @@ real rig or on the twin unchanged. Per cable ``i`` and cycle (period ``T``):
    that carries ``f_ref`` at ``q(t)`` is ``L0_i(t)``, and the nut travel
    is ``x_d = L0_i(home) - L0_i(t)`` (pulling in is positive), so the
    position loop alone already gives the planned tensions;
-2. **impedance** (seed eqs. 24-30, :class:`~cablekit.control.Admittance`):
+2. **impedance** (manual eqs. 24-30, :class:`~cablekit.control.Admittance`):
    the tension error ``dF = f_ref - f`` becomes a travel correction ``e``
    and ``x_c = x_d + e``. Two kinds, per cable:
 
@@ -30,7 +31,7 @@ real rig or on the twin unchanged. Per cable ``i`` and cycle (period ``T``):
      default 0.5 leaves a gain margin of 2 (6 dB), and ``wn`` keeps the
      filter well below the arm's cable modes;
 
-3. **speed correction** (seed eq. 33, ``v_D = v_d - v_c``, with our sign of
+3. **speed correction** (manual eq. 33, ``v_D = v_d - v_c``, with our sign of
    ``e``): ``v_D = v_d + de/dt``;
 4. **position loop**: ``v_cmd = v_D + kx (x_c - x)``;
 5. **speed loop** (PI): ``i = kv (v_cmd - v) + ki integral(v_cmd - v)``,
@@ -230,7 +231,7 @@ class LoopGains(NamedTuple):
 
 
 class ArmController:
-    """Seed 002's controller for every cable (see the module docstring).
+    """The design manual's controller for every cable (see the module docstring).
 
     Args:
         reference: The cable references.

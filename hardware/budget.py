@@ -1,6 +1,6 @@
 """The physical budget of the rig: CAN bus load and RS485 (Modbus RTU) sample rates.
 
-CAN (DESIGN.md section 12). A classic standard-id data frame with ``n``
+CAN. A classic standard-id data frame with ``n``
 data bytes is ``47 + 8 n`` bits on the wire: SOF 1, identifier 11, RTR 1,
 IDE 1, r0 1, DLC 4, data ``8 n``, CRC 15, CRC delimiter 1, ACK 2, EOF 7
 and the 3-bit intermission before the next frame. Bit stuffing (a
@@ -10,7 +10,10 @@ stuff bits (the first run needs five bits, every later one four, as the
 stuff bit starts it). For 8 data bytes: 111 bits nominal, 135 worst case.
 Each bus carries the feedback of its drives (C610: fixed at 1 kHz, one
 8-byte frame each) and one command frame per period for each of
-``0x200`` (ESC 1-4) and ``0x1FF`` (ESC 5-8) in use. :func:`check_bus_load`
+``0x200`` (ESC 1-4) and ``0x1FF`` (ESC 5-8) in use. At 1 Mbit/s one
+drive's feedback is 11.1 % of the bus nominal, 13.5 % worst case; six
+drives with both command frames at 500 Hz (an arm8 bus) are ``(6 * 1000 +
+2 * 500) * 111`` bits/s, 77.7 % nominal, and 94.5 % worst case. :func:`check_bus_load`
 refuses a load above :data:`WORST_LIMIT` worst case or :data:`NOMINAL_LIMIT`
 nominal and warns above :data:`NOMINAL_WARN` nominal.
 

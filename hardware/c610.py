@@ -1,6 +1,8 @@
-"""DJI C610 ESC protocol (RM2006 / M2006 P36 motors) over CAN, DESIGN.md section 8.
+"""DJI C610 ESC protocol (RM2006 / M2006 P36 motors) over CAN.
 
-1 Mbit/s, standard 11-bit identifiers, big-endian fields, 1 kHz:
+As the RoboMaster C610 user guide (2019.03 v1.0) specifies it in its CAN
+protocol section: 1 Mbit/s, standard 11-bit identifiers, big-endian fields,
+1 kHz:
 
 - command ``0x200`` carries currents for ESC 1-4 and ``0x1FF`` for ESC 5-8:
   four int16, -10000..10000 <-> -10..10 A;

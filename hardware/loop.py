@@ -1,16 +1,19 @@
-"""The tension-hold loop of one cable: seed 002's position-based impedance control.
+"""The tension-hold loop of one cable: position-based impedance control.
+
+The control is the one of the variable-stiffness cable-driven arm's design
+manual (the arm arm8 models), whose equations the steps below cite.
 
 Per sample (period ``dt`` of the admittance), :meth:`TensionLoop.update`:
 
 1. reads the motor feedback (travel ``x`` and speed ``v`` of the lead-screw
    nut) and the tension sensor (``f_meas``);
 2. runs the admittance on the force error ``dF = f_ref - f_meas``
-   (:class:`~cablekit.control.Admittance`, seed eqs. 24-29) -> correction ``e``;
-3. corrects the position target, ``x_target = x_ref + e`` (seed eq. 30,
+   (:class:`~cablekit.control.Admittance`, manual eqs. 24-29) -> correction ``e``;
+3. corrects the position target, ``x_target = x_ref + e`` (manual eq. 30,
    ``X_c = X_d - e``, written with ``dF = f_meas - f_ref`` there);
 4. drives the nut there with a PD position loop,
    ``i = kp (x_target - x) + kd (v_target - v)``, ``v_target`` the target's
-   rate (the seed's eq. 33 velocity compensation), clipped to +-10 A; while
+   rate (the manual's eq. 33 velocity compensation), clipped to +-10 A; while
    the current saturates the target is held within ``max_current / kp`` of
    the nut and the admittance's output is clamped with it (anti-windup);
 5. sends the current and logs the sample.

@@ -330,9 +330,7 @@ class _Page:
         self, monitor: Monitor, doc: Document, update_ms: int, plot_rate: float, seconds: float
     ) -> None:
         from bokeh.layouts import column, row
-        from bokeh.models import Button, ColumnDataSource, DataTable, Div, TableColumn
-        from bokeh.palettes import Category20
-        from bokeh.plotting import figure
+        from bokeh.models import Div
 
         self.monitor = monitor
         rig = monitor.rig
@@ -343,6 +341,30 @@ class _Page:
         self.next_cycle = 0
         self.updates = 0
         self.table_every = max(1, int(round(TABLE_PERIOD * 1e3 / update_ms)))
+        plots = self._plots()
+        bus = _bus_load_figure(rig, monitor.rate_hz)
+        table = self._drive_table()
+        self.stats = Div(text="", width=360, name="stats")
+        buttons = _buttons(monitor)
+        title = Div(text=f"<h2>cablekit rig monitor: {rig.name}, {len(self.cables)} cables</h2>")
+        doc.add_root(
+            column(
+                row(title, *buttons),
+                row(*plots[:2]),
+                row(*plots[2:]),
+                row(table, column(self.stats, bus)),
+            )
+        )
+        doc.title = f"cablekit monitor: {rig.name}"
+        self.update()
+        doc.add_periodic_callback(self.update, update_ms)
+
+    def _plots(self) -> list[Any]:
+        """The four time plots (travel, speed, current, tension), one line per cable."""
+        from bokeh.models import ColumnDataSource
+        from bokeh.palettes import Category20
+        from bokeh.plotting import figure
+
         columns: dict[str, list[float]] = {"t": []}
         for q in ("x", "v", "i", "f"):
             for k in range(len(self.cables)):
@@ -372,38 +394,14 @@ class _Page:
             fig.legend.spacing = 0
             fig.legend.padding = 2
             plots.append(fig)
-        buses = list(rig.bus_loads)
-        loads = ColumnDataSource(
-            {
-                "bus": buses,
-                "nominal": [100 * rig.bus_loads[b].nominal for b in buses],
-                "worst": [100 * rig.bus_loads[b].worst_case for b in buses],
-            }
-        )
-        bus = figure(
-            title=f"CAN bus load at {monitor.rate_hz:g} Hz [%] (computed)",
-            x_range=buses,
-            y_range=(0, 110),
-            height=260,
-            width=360,
-            tools="",
-            toolbar_location=None,
-            name="bus-load",
-        )
-        bus.vbar(
-            x="bus",
-            top="worst",
-            width=0.6,
-            source=loads,
-            color="#f4a582",
-            legend_label="worst case",
-        )
-        bus.vbar(
-            x="bus", top="nominal", width=0.6, source=loads, color="#2166ac", legend_label="nominal"
-        )
-        bus.legend.location = "bottom_right"
+        return plots
+
+    def _drive_table(self) -> Any:
+        """The table of the drives (its source is :attr:`table`, refreshed by :meth:`update`)."""
+        from bokeh.models import ColumnDataSource, DataTable, TableColumn
+
         self.table = ColumnDataSource(self._drive_rows(), name="drives")
-        table = DataTable(
+        return DataTable(
             source=self.table,
             columns=[
                 TableColumn(field=f, title=t)
@@ -423,25 +421,6 @@ class _Page:
             index_position=None,
             name="drive-table",
         )
-        self.stats = Div(text="", width=360, name="stats")
-        start = Button(label="Start", button_type="success", width=110, name="start")
-        stop = Button(label="Stop", button_type="warning", width=110, name="stop")
-        estop = Button(label="E-STOP", button_type="danger", width=110, name="estop")
-        start.on_click(lambda: monitor.start())
-        stop.on_click(monitor.stop)
-        estop.on_click(lambda: monitor.estop("monitor page"))
-        title = Div(text=f"<h2>cablekit rig monitor: {rig.name}, {len(self.cables)} cables</h2>")
-        doc.add_root(
-            column(
-                row(title, start, stop, estop),
-                row(*plots[:2]),
-                row(*plots[2:]),
-                row(table, column(self.stats, bus)),
-            )
-        )
-        doc.title = f"cablekit monitor: {rig.name}"
-        self.update()
-        doc.add_periodic_callback(self.update, update_ms)
 
     def _drive_rows(self) -> dict[str, list[Any]]:
         rig, monitor = self.monitor.rig, self.monitor
@@ -516,6 +495,57 @@ class _Page:
         if state.fault:
             lines.append(f"<span style='color:#b2182b'>fault: {_escape(state.fault)}</span>")
         return "<br>".join(lines)
+
+
+def _bus_load_figure(rig: Rig, rate_hz: float) -> Any:
+    """Each CAN bus' computed load at ``rate_hz``, nominal and worst case [%]."""
+    from bokeh.models import ColumnDataSource
+    from bokeh.plotting import figure
+
+    buses = list(rig.bus_loads)
+    loads = ColumnDataSource(
+        {
+            "bus": buses,
+            "nominal": [100 * rig.bus_loads[b].nominal for b in buses],
+            "worst": [100 * rig.bus_loads[b].worst_case for b in buses],
+        }
+    )
+    bus = figure(
+        title=f"CAN bus load at {rate_hz:g} Hz [%] (computed)",
+        x_range=buses,
+        y_range=(0, 110),
+        height=260,
+        width=360,
+        tools="",
+        toolbar_location=None,
+        name="bus-load",
+    )
+    bus.vbar(
+        x="bus",
+        top="worst",
+        width=0.6,
+        source=loads,
+        color="#f4a582",
+        legend_label="worst case",
+    )
+    bus.vbar(
+        x="bus", top="nominal", width=0.6, source=loads, color="#2166ac", legend_label="nominal"
+    )
+    bus.legend.location = "bottom_right"
+    return bus
+
+
+def _buttons(monitor: Monitor) -> list[Any]:
+    """Start, Stop and E-STOP, wired to ``monitor``."""
+    from bokeh.models import Button
+
+    start = Button(label="Start", button_type="success", width=110, name="start")
+    stop = Button(label="Stop", button_type="warning", width=110, name="stop")
+    estop = Button(label="E-STOP", button_type="danger", width=110, name="estop")
+    start.on_click(lambda: monitor.start())
+    stop.on_click(monitor.stop)
+    estop.on_click(lambda: monitor.estop("monitor page"))
+    return [start, stop, estop]
 
 
 def _rounded(values: Sequence[float] | NDArray[np.float64], digits: int) -> list[float]:

@@ -1,8 +1,9 @@
 """A simulated cable on a lead screw, for the C610 emulator: the plant of the tension loop.
 
 The cable is a spring between the lead-screw nut and its anchor, of axial
-stiffness ``k = EA / (l_drive + l)`` (DESIGN.md section 5: the cable's run
-from the screw to the base disc plus its routed length ``l`` in the arm).
+stiffness ``k = EA / (l_drive + l)`` (``ea`` and ``l_drive`` of the robot's
+spec: ``l_drive`` is the cable's run from the screw to the base disc, ``l``
+its routed length in the arm).
 With ``travel`` the nut's travel from home (pulling in is positive) and
 ``slack`` the travel at which the cable becomes taut,
 
@@ -13,7 +14,7 @@ on the arm adds to this cable; the study sets it sample by sample.
 
 The motor's load is left out: through the 1 mm-lead screw a 10 N tension
 needs 1.6 mN m at the output shaft, 9 mA at the M2006 P36's 0.18 N m/A, so
-for the seed's 4..10 N the emulator's current -> speed model stands as it
+for the arm's 4..10 N tension experiments the emulator's current -> speed model stands as it
 is (near the 800 N bound the load would take 0.7 A and should be modelled).
 """
 

@@ -1,6 +1,7 @@
-"""Cable-tension sensors read over Modbus RTU (RS485), DESIGN.md section 8.
+"""Cable-tension sensors read over Modbus RTU (RS485).
 
-The seed's prototype reads SBT630B tension sensors over RS485. Their
+The variable-stiffness arm's prototype (the arm arm8 models) reads SBT630B
+tension sensors over RS485. Their
 register map is not public, so :class:`RegisterMap` makes it configurable:
 where the reading is (holding or input registers, address, unit id), how it
 is encoded (int16, int32 or float32, word order) and how counts become

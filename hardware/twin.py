@@ -7,8 +7,7 @@ puts the standard :class:`~cablekit.hardware.Rig` interfaces on it: the
 emulated C610s on the two virtual CAN buses carry the currents in and the
 rotor feedback out, and the 12 tension sensors are read over the loopback
 Modbus servers at the rate and age of the rig's RS485 budget, so
-:class:`~cablekit.hardware.LoopRunner` runs on it unchanged (DESIGN.md
-section 12).
+:class:`~cablekit.hardware.LoopRunner` runs on it unchanged.
 
 Drive model, per cable (rotor angle ``theta`` [rad], speed ``omega`` [rad/s],
 current ``i`` [A] clipped to the current limit)::
@@ -95,7 +94,9 @@ PARAMETERS: dict[str, Parameter] = {
     ),
     "cable_damping": Parameter(20.0, "N s/m", "assumed: a dashpot in parallel with each run"),
     "pretension": Parameter(
-        5.0, "N", "assumed: home tensions balance gravity at home, each >= this (seed 4..10 N)"
+        5.0,
+        "N",
+        "assumed: home tensions balance gravity at home, each >= this (experiments: 4..10 N)",
     ),
     "sensor_noise": Parameter(0.02, "N", "assumed (Rig.from_spec sensor_noise default)"),
     "sensor_resolution": Parameter(0.01, "N", "assumed (the rig's emulated sensors)"),

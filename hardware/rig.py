@@ -56,10 +56,7 @@ from numpy.typing import ArrayLike
 
 from cablekit.arrays import FloatArray
 from cablekit.control.measurements import Measurements
-from cablekit.errors import (
-    CommandRangeError,
-    HardwareError,
-)
+from cablekit.errors import CommandRangeError, HardwareError
 from cablekit.hardware import budget
 from cablekit.hardware import realtime as rt
 from cablekit.hardware.c610 import MAX_CURRENT

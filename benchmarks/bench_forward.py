@@ -216,7 +216,7 @@ def bench_fk_vs_id(quick: bool, notes: list[str]) -> list[Row]:
     (target FK <= 3x ID per pose). Accuracy: the largest position and
     angle errors against the circle's poses; also the mean iterations.
     """
-    from cablekit.kinematics import forward_kinematics
+    from cablekit.control import forward_kinematics
 
     robot = cablekit.load_robot("cdpr6")
     _, q, v, a = seed_trajectory()

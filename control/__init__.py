@@ -1,5 +1,8 @@
 """Inverse dynamics, tensions, stiffness, admittance, simulation and the arm's controller.
 
+Also forward kinematics and statics (:func:`forward_kinematics`: the pose from
+the cables' unstretched lengths).
+
 The simulation, the arm's controller, statics, stiffness planning and the
 admittance are imported on first use (PEP 562): ``cablekit.control.workspace``
 in a Dask worker does not pay for SciPy's integrators and the controller.
@@ -29,6 +32,7 @@ if TYPE_CHECKING:
         hold_reference,
         stiffening,
     )
+    from cablekit.control.forward import ForwardResult, ForwardStatus, forward_kinematics
     from cablekit.control.simulation import Simulation, Stepper, simulate
     from cablekit.control.statics import weight_test
     from cablekit.control.stiffness_planning import maximize_stiffness, stiffness_map
@@ -43,6 +47,9 @@ __all__ = [
     "hold_reference",
     "stiffening",
     "CableModelKind",
+    "ForwardResult",
+    "ForwardStatus",
+    "forward_kinematics",
     "InverseDynamicsResult",
     "TensionDistributor",
     "TensionResult",
@@ -67,6 +74,9 @@ _MODULES = {
     "cable_reference": "cablekit.control.arm_control",
     "hold_reference": "cablekit.control.arm_control",
     "stiffening": "cablekit.control.arm_control",
+    "ForwardResult": "cablekit.control.forward",
+    "ForwardStatus": "cablekit.control.forward",
+    "forward_kinematics": "cablekit.control.forward",
     "Simulation": "cablekit.control.simulation",
     "Stepper": "cablekit.control.simulation",
     "simulate": "cablekit.control.simulation",

@@ -37,11 +37,10 @@ from typing import Any
 import numpy as np
 
 from cablekit.arrays import FloatArray
-from cablekit.control import inverse_dynamics, simulate
+from cablekit.control import forward_kinematics, inverse_dynamics, simulate
 from cablekit.control.cable_forces import held_wrench
 from cablekit.control.statics import cable_springs, weight_test
 from cablekit.io import new_figure, save_figure, write_table, write_text
-from cablekit.kinematics import forward_kinematics
 from cablekit.kinematics.cables import CableModel, Catenary, Elastic
 from cablekit.reproduce.cdpr import cogiro_trajectory, seed_trajectory
 from cablekit.robots import CableRobot, load_robot

@@ -178,10 +178,8 @@ def test_cdpr6_with_damping_settles_to_a_stable_static_equilibrium(cdpr):
             _tangent_stiffness(cdpr, model, q, rest), _residual(cdpr, model, q, rest)
         )
     assert np.abs(q - q_end).max() <= 1e-8
-    try:
-        from cablekit.kinematics import forward_kinematics
-    except ImportError:  # forward kinematics not built yet
-        return
+    from cablekit.control import forward_kinematics
+
     fk = forward_kinematics(cdpr, rest, q0=q_end, cable_model=model)
     assert bool(np.all(fk.converged))
     np.testing.assert_allclose(np.reshape(fk.q, -1), q_end, atol=1e-8)

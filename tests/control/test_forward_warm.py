@@ -14,9 +14,8 @@ import pinocchio as pin
 import pytest
 
 import cablekit
-from cablekit.control import inverse_dynamics
-from cablekit.kinematics import forward_kinematics
-from cablekit.kinematics.forward import WARM_STRIDE
+from cablekit.control import forward_kinematics, inverse_dynamics
+from cablekit.control.forward import WARM_STRIDE
 from cablekit.reproduce.cdpr import seed_trajectory
 
 

@@ -15,9 +15,8 @@ from numerics import central_difference_atol
 from scipy.optimize import fsolve, least_squares
 
 import cablekit
-from cablekit.control import inverse_dynamics
+from cablekit.control import ForwardStatus, forward_kinematics, inverse_dynamics
 from cablekit.errors import ArgumentError, ConfigurationError
-from cablekit.kinematics import forward_kinematics
 from cablekit.kinematics.cables import Catenary
 from cablekit.reproduce.cdpr import seed_trajectory
 
@@ -70,9 +69,9 @@ def test_inverse_dynamics_round_trip_on_the_seed_circle(cdpr, model):
 
 
 def test_the_weight_wrench_is_pinocchios_generalized_gravity(cogiro):
-    from cablekit.kinematics.forward import _Problem
+    from cablekit.control.forward.platform import Platform
 
-    problem = _Problem.of(cogiro, "elastic")
+    problem = Platform(cogiro)
     q = cogiro.neutral()[None] + np.array([[0.3, -0.2, 0.1, 0.4, -0.3, 0.2]])
     geo = cogiro.platform_geometry(q)
     wg, _ = problem.gravity(q, geo.origin)
@@ -330,9 +329,9 @@ def test_straight_fk_inverts_the_cable_lengths(x, y, yaw):
 
 @pytest.mark.parametrize("ea", [np.inf, 2e8])
 def test_chord_tension_derivatives_match_finite_differences(cdpr, ea):
-    from cablekit.kinematics.forward import _Problem
+    from cablekit.control.forward.solve import solver_for
 
-    problem = _Problem.of(cdpr, Catenary(3.7, ea, names=cdpr.cable_names))
+    problem = solver_for(cdpr, Catenary(3.7, ea, names=cdpr.cable_names))
     rng = np.random.default_rng(3)
     _, q, _, _ = seed_trajectory()
     q = q[::200] + rng.uniform(-1.0, 1.0, (len(q[::200]), 6)) * [0.3, 0.3, 0.3, 0.01, 0.01, 0.01]
@@ -341,7 +340,7 @@ def test_chord_tension_derivatives_match_finite_differences(cdpr, ea):
     p = ident.parameters * rng.uniform(0.8, 1.2, (1, 6))
     L0 = cdpr.cable_lengths(q) * 1.001
     w_ext = rng.normal(0.0, 100.0, (len(q), 6))
-    ev = problem.chord_evaluate(q, p, L0, w_ext)
+    ev = problem.evaluate(q, p, L0, w_ext)
     assert ev.valid.all()
     # Rounding scales (tests/numerics.py): a wrench sums m cable forces, each a
     # tension times (1 + a lever bounded by the attachment coordinates); a
@@ -357,8 +356,8 @@ def test_chord_tension_derivatives_match_finite_differences(cdpr, ea):
         up, down = p.copy(), p.copy()
         up[:, i] += h
         down[:, i] -= h
-        a = problem.chord_evaluate(q, up, L0, w_ext)
-        b = problem.chord_evaluate(q, down, L0, w_ext)
+        a = problem.evaluate(q, up, L0, w_ext)
+        b = problem.evaluate(q, down, L0, w_ext)
         np.testing.assert_allclose(ev.B[:, :, i], (a.Rw - b.Rw) / (2 * h[:, None]), rtol=1e-6,
                                    atol=central_difference_atol(wrench_scale, h.min()))  # fmt: skip
         np.testing.assert_allclose(ev.D[:, i], (a.gap - b.gap)[:, i] / (2 * h), rtol=1e-6,
@@ -369,8 +368,8 @@ def test_chord_tension_derivatives_match_finite_differences(cdpr, ea):
     for j in range(6):
         dq = np.zeros(6)
         dq[j] = h
-        a = problem.chord_evaluate(q + dq, p, L0, w_ext)
-        b = problem.chord_evaluate(q - dq, p, L0, w_ext)
+        a = problem.evaluate(q + dq, p, L0, w_ext)
+        b = problem.evaluate(q - dq, p, L0, w_ext)
         fd = (a.Rw - b.Rw) / (2 * h)
         exact = np.einsum("nkl,nl->nk", A, ev.J[:, :, j])
         np.testing.assert_allclose(exact, fd, rtol=1e-6,
@@ -384,10 +383,10 @@ def test_chord_tension_derivatives_match_finite_differences(cdpr, ea):
 def test_the_reduced_tangent_is_the_held_cables_stiffness(cdpr, ea):
     """At the chord tensions that hold the lengths, S is held_wrench's twist derivative."""
     from cablekit.control.cable_forces import held_wrench
-    from cablekit.kinematics.forward import _Problem
+    from cablekit.control.forward.solve import solver_for
 
     model = Catenary(3.7, ea, names=cdpr.cable_names)
-    problem = _Problem.of(cdpr, model)
+    problem = solver_for(cdpr, model)
     _, q, _, _ = seed_trajectory()
     q = q[::150]
     L0 = inverse_dynamics(cdpr, q, 0.0, 0.0, model).unstretched * 1.0001
@@ -396,12 +395,12 @@ def test_the_reduced_tangent_is_the_held_cables_stiffness(cdpr, ea):
     d = hw.geometry.anchor - hw.geometry.attach
     span = np.hypot(d[..., 0], d[..., 1])
     p = np.hypot(hw.state.force[..., 0], hw.state.force[..., 1]) * np.linalg.norm(d, axis=2) / span
-    ev = problem.chord_evaluate(q, p, L0, np.zeros((len(q), 6)))
+    ev = problem.evaluate(q, p, L0, np.zeros((len(q), 6)))
     assert np.abs(ev.gap).max() <= 1e-9
-    _, dg = problem.gravity(q, hw.geometry.origin)
+    _, dg = problem.platform.gravity(q, hw.geometry.origin)
     held = hw.dwrench + dg
     np.testing.assert_allclose(ev.S, held, rtol=0, atol=1e-6 * np.abs(held).max())
-    wg, _ = problem.gravity(q, hw.geometry.origin)
+    wg, _ = problem.platform.gravity(q, hw.geometry.origin)
     np.testing.assert_allclose(ev.Rw, hw.wrench + wg, rtol=0, atol=1e-7 * np.abs(hw.wrench).max())
 
 
@@ -420,3 +419,73 @@ def test_catenary_warm_start_equals_each_sample_alone(cdpr):
     np.testing.assert_allclose(warm.tensions, cold.tensions, rtol=1e-8)
     np.testing.assert_allclose(warm.stiffness, cold.stiffness, rtol=1e-6)
     assert (warm.stable == cold.stable).all()
+
+
+# -- 7. status: one code per reason class ---------------------------------------------
+
+
+def _names(fk):
+    return [ForwardStatus(int(s)).name for s in fk.status]
+
+
+def _consistent(fk):
+    """Status 0/1 exactly where converged (1: unstable), a reason exactly where not."""
+    assert fk.status.dtype == np.int8 and fk.status.shape == fk.converged.shape
+    ok = np.isin(fk.status, [ForwardStatus.CONVERGED, ForwardStatus.UNSTABLE])
+    assert (ok == fk.converged).all()
+    assert ((fk.status == ForwardStatus.CONVERGED) == (fk.converged & fk.stable)).all()
+    assert [fk.reason(k) == "" for k in range(len(fk.q))] == list(fk.converged)
+    assert [fk.reason(k) for k in range(len(fk.q))] == list(fk.reason)
+
+
+def test_status_names_the_reason_class_of_each_bad_sample(cdpr):
+    _, q, v, a = seed_trajectory()
+    L0 = inverse_dynamics(cdpr, q[:4], 0.0, 0.0).unstretched
+    bad = L0.copy()
+    bad[1, 2] = np.nan
+    bad[2, 4] *= 0.5  # no pose has this length
+    fk = forward_kinematics(cdpr, bad, warm_start=False)
+    _consistent(fk)
+    assert _names(fk) == ["CONVERGED", "INVALID_LENGTH", "NOT_CONVERGED", "CONVERGED"]
+    assert "is not valid" in fk.reason(1) and "no pose has these lengths" in fk.reason(2)
+    cat = forward_kinematics(cdpr, bad[1:3], cable_model="catenary")
+    _consistent(cat)
+    assert _names(cat) == ["INVALID_LENGTH", "NOT_CONVERGED"]
+
+
+def test_status_of_a_solve_that_runs_out_of_iterations(cogiro):
+    L0 = cogiro.cable_lengths(cogiro.neutral()) * 0.998
+    fk = forward_kinematics(cogiro, L0, q0=cogiro.neutral() + 0.3, cable_model="elastic",
+                            max_iterations=1)  # fmt: skip
+    _consistent(fk)
+    assert _names(fk) == ["NOT_CONVERGED"] and "after 1 Newton iterations" in fk.reason(0)
+
+
+def test_status_tells_the_stable_equilibrium_from_the_unstable_one():
+    fk = forward_kinematics(_hanger(), np.full(2, 3.2), q0=np.zeros(6), cable_model="elastic",
+                            n_starts=40)  # fmt: skip
+    _consistent(fk)
+    assert {"CONVERGED", "UNSTABLE"} == set(_names(fk))
+
+
+def test_a_cable_slack_at_the_equilibrium_has_status_slack():
+    fk = forward_kinematics(_hanger(), np.array([3.2, 6.0]), q0=np.zeros(6), cable_model="elastic")
+    _consistent(fk)
+    assert _names(fk) == ["SLACK"] and "'c1' is slack at the equilibrium" in fk.reason(0)
+
+
+def test_straight_cables_that_would_push_have_status_slack(cdpr):
+    rng = np.random.default_rng(0)
+    q = cdpr.neutral() + rng.uniform(-1, 1, (40, 6)) * [3, 3, 2, 0.6, 0.6, 0.6]
+    fk = forward_kinematics(cdpr, cdpr.cable_lengths(q), q0=q, warm_start=False)
+    _consistent(fk)
+    slack = fk.status == ForwardStatus.SLACK
+    assert slack.any() and (fk.converged | slack).all()
+    assert all("(it would push)" in fk.reason(k) for k in np.flatnonzero(slack))
+
+
+def test_the_seed_poses_are_unstable_catenary_equilibria(cdpr):
+    lengths = inverse_dynamics(cdpr, cdpr.neutral(), 0, 0, "catenary").unstretched
+    fk = forward_kinematics(cdpr, lengths, cable_model="catenary")
+    _consistent(fk)
+    assert _names(fk) == ["UNSTABLE"] and fk.converged[0] and fk.reason(0) == ""

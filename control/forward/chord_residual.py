@@ -94,14 +94,8 @@ def chord_evaluate(
     ``L0`` ``(n, m)`` [m]: the unstretched lengths; ``w_ext`` ``(n, 6)``
     [N, N m]: the extra wrench.
     """
-    geo, finite = safe_geometry(platform.robot, qs)
-    J = geo.jacobian
-    assert J is not None
+    geo, J, d, finite = _chord_geometry(platform.robot, qs)
     lever = geo.lever
-    d = geo.anchor - geo.attach
-    finite &= np.isfinite(d).all(axis=(1, 2)) & np.isfinite(J).all(axis=(1, 2))
-    if not finite.all():  # (a placeholder where the geometry is not finite)
-        d = np.where(finite[:, None, None], d, 1.0)
     span, rise, e = plane_geometry(geo.anchor, geo.anchor - d)
     with np.errstate(all="ignore"):
         prof, der, valid = catenary_from_chord_tension(span, rise, model.unit_weight,
@@ -149,6 +143,23 @@ def chord_evaluate(
         state_valid=np.asarray(valid),
         attach=geo.attach,
     )
+
+
+def _chord_geometry(
+    robot: CableRobot, qs: FloatArray
+) -> tuple[PlatformGeometry, FloatArray, FloatArray, BoolArray]:
+    """The geometry, platform Jacobian, chords ``d = A - B`` and which poses are finite.
+
+    ``d`` is a placeholder (1) where the geometry is not finite.
+    """
+    geo, finite = safe_geometry(robot, qs)
+    J = geo.jacobian
+    assert J is not None
+    d = geo.anchor - geo.attach
+    finite &= np.isfinite(d).all(axis=(1, 2)) & np.isfinite(J).all(axis=(1, 2))
+    if not finite.all():
+        d = np.where(finite[:, None, None], d, 1.0)
+    return geo, J, d, finite
 
 
 def _held_stiffness(

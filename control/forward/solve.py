@@ -148,7 +148,7 @@ def solver_for(robot: CableRobot, name: str | CableModel) -> Solver:
                 "(use 'elastic' or 'catenary')"
             )
         return StraightSolver(Platform(robot))
-    if type(model).held is CableModel.held:
+    if not model.holds:
         model.held(np.zeros((1, 3)), np.ones((1, 3)), np.ones(1))  # raises: no force law
     platform = Platform(robot)
     if isinstance(model, Catenary) and platform.twist:

@@ -436,3 +436,34 @@ def test_bounds_at_the_end_of_the_float_range_stay_finite_and_raise_no_warning()
     assert np.isfinite(td._hi_tol).all() and (td._hi_tol >= td.t_max).all()
     td = TensionDistributor(8, -big * (1 - 1e-12), 0.0)
     assert np.isfinite(td._lo_tol).all() and (td._lo_tol <= td.t_min).all()
+
+
+def test_status_names_each_samples_outcome_and_reason_is_callable():
+    from cablekit.control.tension_distribution import TensionStatus
+    from cablekit.outcomes import Reasons
+
+    W, w = _problems(7, seed=11)
+    W[2, 0, 0] = np.nan
+    W[3, :, 3:] = 0.0  # rank 3 < 6: a singular pose
+    w[4] *= 1e3  # far outside the bounds
+    td = TensionDistributor(8, 100.0, 5000.0)
+    r = td.solve(W, w)
+    assert r.status.dtype == np.int8 and r.status.shape == (7,)
+    assert [TensionStatus(int(s)) for s in r.status] == [
+        TensionStatus.OK,
+        TensionStatus.OK,
+        TensionStatus.NON_FINITE,
+        TensionStatus.SINGULAR,
+        TensionStatus.INFEASIBLE,
+        TensionStatus.OK,
+        TensionStatus.OK,
+    ]
+    assert isinstance(r.reason, Reasons)
+    assert all(r.reason(k) == r.reason[k] for k in range(7))
+    assert (r.status == 0).tolist() == r.feasible.tolist() == [x == "" for x in r.reason]
+    lo = np.full((7, 8), 100.0)
+    lo[1, 0] = 6000.0
+    bad = td.solve(W, w, bounds=(lo, 5000.0))
+    assert bad.status[1] == TensionStatus.INVALID_BOUNDS and "per-sample bounds" in bad.reason(1)
+    one = td.solve(W[0], w[0])  # the single-pose path
+    assert one.status.tolist() == [0] and one.reason == [""] and one.reason(0) == ""

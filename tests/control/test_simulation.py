@@ -17,7 +17,7 @@ from numerics import EPS, ULPS, central_difference_atol, solved_scale, truncatio
 import cablekit
 from cablekit.control import inverse_dynamics, simulate, weight_test
 from cablekit.control.cable_forces import held_wrench
-from cablekit.control.simulation import _PlatformCables
+from cablekit.control.simulation.cables import PlatformForces
 from cablekit.control.statics import cable_springs
 from cablekit.errors import ArgumentError, CableModelError, ConfigurationError, WorkTooLargeError
 from cablekit.kinematics.cables import Catenary, Elastic
@@ -102,7 +102,7 @@ def test_platform_step_stiffness_is_the_derivative_of_the_cable_forces(cdpr):
     model = Catenary(3.7, STEEL_EA)
     q0 = cdpr.neutral()
     rest = inverse_dynamics(cdpr, q0, np.zeros(6), np.zeros(6), model).unstretched[0] * 1.0001
-    cables = _PlatformCables(cdpr, model, np.zeros(6))
+    cables = PlatformForces(cdpr, model, np.zeros(6))
     q = q0 + np.array([0.3, -0.2, 0.1, 0.02, -0.03, 0.01])
     f = cables.forces(q, np.zeros(6), rest)
     hw = held_wrench(cdpr, model, q[None], rest)
@@ -329,8 +329,9 @@ def test_energy_of_the_bodies_is_pinocchios():
     robot = hanging_robot()
     sim = simulate(robot, [0.0, 0.01], [2.0], [0.9], v0=[0.1], cable_model=Elastic(1e5))
     q, v = sim.q[1], sim.v[1]
-    bodies = pin.computeKineticEnergy(robot.model, robot.data, q, v) + pin.computePotentialEnergy(
-        robot.model, robot.data, q
+    data = robot.model.createData()
+    bodies = pin.computeKineticEnergy(robot.model, data, q, v) + pin.computePotentialEnergy(
+        robot.model, data, q
     )
     length = 3.0 - q[0]
     strain = 1e5 * (length * np.log(length / 2.0) - length + 2.0)
@@ -376,3 +377,79 @@ def test_a_dt_longer_than_the_output_interval_is_one_step_per_interval():
     )
     with pytest.raises(ArgumentError, match=r"^dt = inf is not valid; valid: a finite number > 0"):
         simulate(robot, **args, dt=math.inf)
+
+
+# -- 5. options and the outcome ---------------------------------------------------------
+
+
+def test_options_are_the_keywords_as_one_value():
+    import dataclasses
+
+    from cablekit.control.simulation import Integrator, SimulationOptions
+
+    robot = hanging_robot()
+    args = {"t": [0.0, 0.1, 0.2], "unstretched": [2.0], "q0": [0.9], "cable_model": Elastic(1e5)}
+    assert SimulationOptions() == SimulationOptions(
+        Integrator.FIXED, None, 0.5, "RK45", 1e-9, 1e-12
+    )
+    for keywords in (
+        {"dt": 0.01, "implicitness": 0.7},
+        {"method": "solve_ivp", "ivp_method": "Radau", "rtol": 1e-8, "atol": 1e-11},
+    ):
+        fields = {("integrator" if k == "method" else k): v for k, v in keywords.items()}
+        old = simulate(robot, **args, **keywords)
+        new = simulate(robot, **args, options=SimulationOptions(**fields))
+        for a, b in zip(old, new):
+            np.testing.assert_array_equal(a, b)
+    options = SimulationOptions(integrator="solve_ivp")
+    assert options.integrator is Integrator.SOLVE_IVP
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        options.dt = 0.1  # type: ignore[misc]
+
+
+@pytest.mark.parametrize(
+    "fields, match",
+    [
+        ({"integrator": "rk4"}, r"^integrator = 'rk4' is not valid; valid: 'fixed', 'solve_ivp'"),
+        ({"dt": 0.0}, "dt = 0.0"),
+        ({"implicitness": 0.3}, r"implicitness.*\[0.5, 1\]"),
+        ({"ivp_method": "Euler"}, "'RK45'"),
+        ({"rtol": -1.0}, "rtol"),
+        ({"atol": float("nan")}, "atol"),
+    ],
+)
+def test_options_are_checked_at_construction(fields, match):
+    from cablekit.control.simulation import SimulationOptions
+
+    with pytest.raises(ArgumentError, match=match):
+        SimulationOptions(**fields)
+
+
+def test_options_and_the_keywords_they_replace_do_not_mix():
+    from cablekit.control.simulation import SimulationOptions
+
+    args = {"t": [0.0, 0.1], "unstretched": [2.0], "q0": [0.9], "cable_model": Elastic(1e5)}
+    with pytest.raises(ConfigurationError, match=r"options and the keyword\(s\) dt, rtol it"):
+        simulate(hanging_robot(), **args, dt=0.01, rtol=1e-6, options=SimulationOptions())
+    with pytest.raises(ConfigurationError, match="options must be a SimulationOptions, got dict"):
+        simulate(hanging_robot(), **args, options={"dt": 0.01})
+    # a keyword at its default is no conflict
+    simulate(hanging_robot(), **args, dt=None, options=SimulationOptions(dt=0.05))
+
+
+def test_status_and_reason_report_the_one_trajectory():
+    from cablekit.control.simulation import SimulationStatus
+
+    robot = hanging_robot(mass=10.0, height=3.0, span=1.0)
+    chord = np.hypot(1.0, 3.0)
+    t = np.arange(0.0, 0.1, 1e-3)
+    args = {"unstretched": [chord + 0.003], "q0": [0.0], "v0": [-5.0], "cable_model": Catenary(1.0)}
+    for method in ("fixed", "solve_ivp"):
+        sim = simulate(robot, t, **args, method=method)
+        assert sim.status.dtype == np.int8 and sim.status.shape == (1,)
+        assert sim.status[0] == SimulationStatus.INVALID_CABLE_STATE
+        assert sim.reason(0) == sim.reason != "" and sim.reason(-1) == sim.reason
+        with pytest.raises(IndexError):
+            sim.reason(1)
+    ok = simulate(hanging_robot(), [0.0, 0.01], [2.0], [0.9], cable_model=Elastic(1e5))
+    assert ok.completed and ok.status.tolist() == [SimulationStatus.OK] and ok.reason(0) == ""

@@ -118,6 +118,7 @@ def problem(duration: float) -> Problem:
 def baseline_rhs(p: Problem):  # type: ignore[no-untyped-def]
     """f(t, y) = (v, aba(q, v, J^T (w_cables + w_dashpots))): public API, vectorised numpy."""
     robot, model, nv = p.robot, p.model, p.robot.nv
+    data = robot.model.createData()
     columns = p.rest.T.copy()
 
     def rhs(time: float, y: np.ndarray) -> np.ndarray:
@@ -133,7 +134,7 @@ def baseline_rhs(p: Problem):  # type: ignore[no-untyped-def]
         tension = hw.state.tension[0]
         f_d = np.where(tension > 0, np.maximum(p.damping * rate, -tension), 0.0)
         tau = jac.T @ (hw.wrench[0] + w.T @ f_d)
-        return np.concatenate([v, pin.aba(robot.model, robot.data, q, v, tau)])
+        return np.concatenate([v, pin.aba(robot.model, data, q, v, tau)])
 
     return rhs
 

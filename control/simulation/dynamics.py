@@ -54,7 +54,17 @@ class Commands:
 
 
 class Dynamics:
-    """tau, the explicit acceleration and the step matrices of one robot and its inputs."""
+    """tau, the explicit acceleration and the step matrices of one robot and its inputs.
+
+    Args:
+        robot: The robot.
+        cables: Its cables' force law.
+        commands: The commanded unstretched lengths over time.
+        external: None, a constant ``(nv,)`` generalized force [N, N m] or a
+            callable ``(t, q, v) -> (nv,)``.
+        data: Pinocchio data the dynamics fill before every read (the
+            caller's: a call's scratch data, or a stepper's own).
+    """
 
     def __init__(
         self,

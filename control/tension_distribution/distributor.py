@@ -1,4 +1,4 @@
-"""The façade: :class:`TensionDistributor` runs the stages in order on a batch."""
+"""The facade: :class:`TensionDistributor` runs the stages in order on a batch."""
 
 from __future__ import annotations
 

@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING
 from cablekit.control.inverse_dynamics import (
     CableModelKind,
     InverseDynamicsResult,
+    InverseDynamicsStatus,
     inverse_dynamics,
 )
 from cablekit.control.stiffness import Stiffness, balancing_tensions, stiffness
@@ -33,10 +34,21 @@ if TYPE_CHECKING:
         stiffening,
     )
     from cablekit.control.forward import ForwardResult, ForwardStatus, forward_kinematics
-    from cablekit.control.simulation import Simulation, Stepper, simulate
+    from cablekit.control.measurements import Measurements
+    from cablekit.control.simulation import (
+        Simulation,
+        SimulationOptions,
+        SimulationStatus,
+        Stepper,
+        simulate,
+    )
     from cablekit.control.statics import weight_test
     from cablekit.control.stiffness_planning import maximize_stiffness, stiffness_map
-    from cablekit.control.tension_distribution import TensionDistributor, TensionResult
+    from cablekit.control.tension_distribution import (
+        TensionDistributor,
+        TensionResult,
+        TensionStatus,
+    )
 
 __all__ = [
     "Admittance",
@@ -51,10 +63,15 @@ __all__ = [
     "ForwardStatus",
     "forward_kinematics",
     "InverseDynamicsResult",
+    "InverseDynamicsStatus",
+    "Measurements",
     "TensionDistributor",
     "TensionResult",
+    "TensionStatus",
     "inverse_dynamics",
     "Simulation",
+    "SimulationOptions",
+    "SimulationStatus",
     "Stepper",
     "Stiffness",
     "balancing_tensions",
@@ -77,7 +94,10 @@ _MODULES = {
     "ForwardResult": "cablekit.control.forward",
     "ForwardStatus": "cablekit.control.forward",
     "forward_kinematics": "cablekit.control.forward",
+    "Measurements": "cablekit.control.measurements",
     "Simulation": "cablekit.control.simulation",
+    "SimulationOptions": "cablekit.control.simulation",
+    "SimulationStatus": "cablekit.control.simulation",
     "Stepper": "cablekit.control.simulation",
     "simulate": "cablekit.control.simulation",
     "weight_test": "cablekit.control.statics",
@@ -85,6 +105,7 @@ _MODULES = {
     "stiffness_map": "cablekit.control.stiffness_planning",
     "TensionDistributor": "cablekit.control.tension_distribution",
     "TensionResult": "cablekit.control.tension_distribution",
+    "TensionStatus": "cablekit.control.tension_distribution",
 }
 
 

@@ -225,7 +225,7 @@ def held_cables(
         _routed_error(robot, key)  # before building it (a weightless catenary raises)
     model = cable_model(name, robot.cables)
     if robot.is_platform:
-        if type(model).held is CableModel.held:
+        if not model.holds:
             model.held(np.zeros((1, 3)), np.ones((1, 3)), np.ones(1))  # raises CableModelError
         return PlatformForces(robot, model, damping)
     if not isinstance(model, Elastic):

@@ -338,7 +338,7 @@ def arm_spec(p: ArmParams) -> str:
         defaults,
         cables,
         kind="serial",
-        description="Variable-stiffness arm of seed 002; routing as DESIGN.md section 5.",
+        description="Variable-stiffness arm of the arm design manual; 12 cables, 3 per module.",
     )
     return text + _arm_hardware(p, [name for name, _ in cables])
 

@@ -1,4 +1,4 @@
-"""Parameter sets of the bundled robots (DESIGN.md section 5).
+"""Parameter sets of the bundled robots.
 
 These numbers are the single source of the URDF files in ``urdf/`` and the
 robot specs in ``robots/specs/``: change a value here and run
@@ -103,7 +103,7 @@ CDPR6 = PlatformParams(
     # and the straight-line tensions would be +-250 kN, some negative).
     neutral=(20.0, 23.0, 150.0, 0.0, 0.0, -math.pi),
     translation_limit=((-300.0, -300.0, -50.0), (300.0, 300.0, 300.0)),
-    notes="Yan & Shang, J. USTC 45(7), 2015 (seed 000); DESIGN.md section 5.",
+    notes="Yan & Shang, J. USTC 45(7), 2015.",
 )
 
 COGIRO8 = PlatformParams(
@@ -144,7 +144,7 @@ COGIRO8 = PlatformParams(
     tension_max=5000.0,
     neutral=(0.0, 0.0, 2.0, 0.0, 0.0, 0.0),
     translation_limit=((-7.0, -5.0, 0.0), (7.0, 5.0, 5.4)),
-    notes="LIRMM CoGiRo as published in CASPR's SCDM model data; DESIGN.md section 5.",
+    notes="LIRMM CoGiRo as published in CASPR's SCDM model data.",
 )
 
 

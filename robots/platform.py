@@ -8,7 +8,7 @@ writes the URDF from it. Robot specs describe one in a ``[platform]`` table
 
 Orientation conventions (:class:`Orientation`), the joint chain the URDF gets:
 
-``"zyx"`` (cablekit's, DESIGN.md section 5)
+``"zyx"`` (cablekit's convention)
     ``x, y, z`` prismatic along world x, y, z, then ``yaw`` (about z),
     ``pitch`` (about y), ``roll`` (about x):
     q = [x, y, z, yaw, pitch, roll], R = Rz(yaw) Ry(pitch) Rx(roll).

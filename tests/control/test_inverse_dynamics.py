@@ -13,7 +13,7 @@ from cablekit.kinematics import inelastic_catenary
 
 
 def seed_circle(step=0.1):
-    """The seed's trajectory (DESIGN.md section 5) with analytic v and a."""
+    """The circle of Yan & Shang 2015 with analytic v and a."""
     t = np.arange(0.0, 20 * np.pi + 1e-9, step)
     n = len(t)
     q, v, a = np.zeros((n, 6)), np.zeros((n, 6)), np.zeros((n, 6))

@@ -79,7 +79,7 @@ def test_closed_form_bound_is_the_exhaustive_maximum() -> None:
 
 
 def test_frame_lengths() -> None:
-    # nominal: the fields of DESIGN section 12 plus ACK, EOF, intermission (2 + 7 + 3) and CRC delimiter
+    # nominal: the fields of a classic standard-id data frame plus ACK, EOF, intermission (2 + 7 + 3) and CRC delimiter
     for n in range(9):
         assert budget.can_frame_bits(n) == len(_frame_bits(0x201, bytes(n))) + 1 + 2 + 7 + 3
     assert budget.can_frame_bits(8) == 111 and budget.can_frame_bits(8, worst_case=True) == 135

@@ -1,4 +1,4 @@
-"""Study ``tension``: files and columns of DESIGN.md section 4, tracking within the seed's numbers."""
+"""Study ``tension``: its files and columns, tracking within the arm design manual's numbers."""
 
 from pathlib import Path
 

@@ -63,7 +63,7 @@ def test_inelastic_identities(cables):
     np.testing.assert_allclose(p.tension_anchor - p.tension_attach, W * rise, atol=1e-9 * H.max())
     np.testing.assert_allclose(p.v_anchor - p.v_attach, W * p.length, rtol=1e-12)
     np.testing.assert_allclose(p.tension_attach, np.hypot(H, p.v_attach), rtol=1e-14)
-    # DESIGN.md's form: origin at A, c2 = -asinh((w h/2H)/sinh(lam)) - lam, V_B = -H sinh(w l/H + c2)
+    # the closed form with origin at A: c2 = -asinh((w h/2H)/sinh(lam)) - lam, V_B = -H sinh(w l/H + c2)
     c2 = -np.arcsinh((W * rise / (2 * H)) / np.sinh(lam)) - lam
     np.testing.assert_allclose(p.v_attach, -H * np.sinh(W * span / H + c2), rtol=1e-10, atol=1e-9)
 

@@ -1,4 +1,4 @@
-"""arm8 against an independent plain-numpy re-derivation of DESIGN.md section 5."""
+"""arm8 against an independent plain-numpy re-derivation of its geometry."""
 
 import numpy as np
 import pytest

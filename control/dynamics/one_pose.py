@@ -46,7 +46,11 @@ class _Pose(NamedTuple):
 class _Solved(NamedTuple):
     """What a one-pose solve found (the fields the result needs besides the pose)."""
 
-    ends: CableEnds | CableState
+    tension: FloatArray
+    anchor_tension: FloatArray
+    horizontal: FloatArray
+    length: FloatArray
+    unstretched: FloatArray
     err: float
     iterations: int
     parameters: FloatArray
@@ -79,13 +83,12 @@ def _one_pose(
         solved = _nonlinear(model, one, lo, hi, start, tol, max_iterations)
     if solved is None:
         return None
-    ends = solved.ends
     return InverseDynamicsResult(
-        tensions=ends.tension[None],
-        anchor_tensions=ends.anchor_tension[None],
-        horizontal=ends.horizontal[None],
-        lengths=ends.length[None],
-        unstretched=ends.unstretched[None],
+        tensions=solved.tension[None],
+        anchor_tensions=solved.anchor_tension[None],
+        horizontal=solved.horizontal[None],
+        lengths=solved.length[None],
+        unstretched=solved.unstretched[None],
         feasible=np.array([True]),
         reason=Reasons([""]),
         residual=np.array([solved.err / norm]),
@@ -104,12 +107,12 @@ def _within(
     tension: FloatArray, anchor_tension: FloatArray, lo: FloatArray, hi: FloatArray
 ) -> bool:
     """True when both ends' tensions are within the bounds (no tolerance: the fast verdict)."""
-    bounds = list(zip(lo.tolist(), hi.tolist()))
-    if not all(low <= x <= high for x, (low, high) in zip(tension.tolist(), bounds)):
+    los, his = lo.tolist(), hi.tolist()
+    if not all(low <= x <= high for x, low, high in zip(tension.tolist(), los, his)):
         return False
-    if anchor_tension is tension:  # one tension along the cable
-        return True
-    return all(low <= y <= high for y, (low, high) in zip(anchor_tension.tolist(), bounds))
+    return anchor_tension is tension or all(  # (the same array: one tension along the cable)
+        low <= y <= high for y, low, high in zip(anchor_tension.tolist(), los, his)
+    )
 
 
 def _linear(model: CableModel, pose: _Pose, lo: FloatArray, hi: FloatArray) -> _Solved | None:
@@ -131,10 +134,15 @@ def _linear(model: CableModel, pose: _Pose, lo: FloatArray, hi: FloatArray) -> _
     err = math.sqrt(float(r.dot(r)))
     if not err <= LINEAR_TOL * norm:
         return None
-    state = model.scaled(_unit_state(u, length), t)
-    if not _within(state.tension, state.anchor_tension, lo, hi):
+    tensions = model.scaled_tensions(u, length, t)
+    if tensions is None:
+        return None  # a linear model without closed forms: the batched solve knows it
+    tension, anchor_tension, horizontal, unstretched = tensions
+    if not _within(tension, anchor_tension, lo, hi):
         return None
-    return _Solved(state, err, 0, t, Wc.dot(t), t, t)
+    return _Solved(
+        tension, anchor_tension, horizontal, length, unstretched, err, 0, t, Wc.dot(t), t, t
+    )
 
 
 def _nonlinear(
@@ -179,7 +187,11 @@ def _nonlinear(
     ends, err, iterations, p = found
     if not _within(ends.tension, ends.anchor_tension, lo, hi):
         return None
-    return _Solved(ends, err, iterations, p, S6.dot(ends.force.ravel()), t, t_first)
+    wrench = S6.dot(ends.force.ravel())
+    return _Solved(
+        ends.tension, ends.anchor_tension, ends.horizontal, ends.length, ends.unstretched, err,
+        iterations, p, wrench, t, t_first,
+    )  # fmt: skip
 
 
 def _start(
@@ -248,16 +260,3 @@ def _newton(
             return None
         p = new
     return None
-
-
-def _unit_state(u: FloatArray, length: FloatArray) -> CableState:
-    """The straight cables' state at unit tension from their directions ``u`` and lengths [m].
-
-    ``Straight().state(A, B, 1.0)`` of cables whose lengths are > 0, in fewer
-    operations (a NaN direction makes the solve above fail first).
-    """
-    ones = np.empty(len(length))
-    ones.fill(1.0)
-    neg = -u
-    horizontal = np.hypot(u[:, 0], u[:, 1])
-    return CableState(u, u, neg, neg, ones, ones, horizontal, length, length, ones, ones, ones > 0)

@@ -17,7 +17,8 @@ whose state has per-pose work may also override ``at`` (a
 :class:`CablesAt`: the model at fixed end points, what one-pose solvers call).
 Solvers dispatch on what a model declares: ``linear = True`` with
 :meth:`~CableModel.scaled` (forces proportional to the parameter: one linear
-solve), ``holds = True`` with :meth:`~CableModel.held` (a force law for held
+solve; closed forms of its tensions, :meth:`~CableModel.scaled_tensions`,
+are optional), ``holds = True`` with :meth:`~CableModel.held` (a force law for held
 cables, what forward kinematics and simulation need).
 
 ``state`` never raises for a per-sample numerical problem (a non-converged
@@ -265,6 +266,34 @@ class CableModel(ABC):
             [k for k, c in CABLE_MODELS.items() if c.linear],
             what="linear cable model (forces proportional to the parameter)",
         )
+
+    def scaled_tensions(
+        self, direction: FloatArray, length: FloatArray, parameter: FloatArray
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray] | None:
+        """The tensions :meth:`scaled` gives, in closed form, or None (the default: none).
+
+        What a one-pose solver calls for a :attr:`linear` model: the tensions
+        without the forces, on plain arrays. A model without closed forms
+        returns None and is solved with :meth:`scaled`. A class that
+        overrides :meth:`scaled` alone gets this default back: the closed
+        forms it would inherit are those of another ``scaled``.
+
+        Args:
+            direction: Unit vectors from B toward A ``(..., m, 3)``.
+            length: Chord lengths ``(..., m)`` [m], all > 0.
+            parameter: Parameters ``(..., m)``.
+
+        Returns:
+            The tension at B, at A and its horizontal component [N], and the
+            unstretched length [m], each ``(..., m)``; or None.
+        """
+        return None
+
+    def __init_subclass__(cls, **kwargs: object) -> None:
+        """A class that overrides :meth:`scaled` alone gets the default :meth:`scaled_tensions`."""
+        super().__init_subclass__(**kwargs)
+        if "scaled" in vars(cls) and "scaled_tensions" not in vars(cls):
+            setattr(cls, "scaled_tensions", CableModel.scaled_tensions)  # noqa: B010
 
     def weight_share(self, anchor: ArrayLike, attach: ArrayLike) -> FloatArray:
         """Weight each cable hangs on its attachment to first order in the sag, ``(..., m)`` [N].

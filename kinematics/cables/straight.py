@@ -91,6 +91,17 @@ class Straight(CableModel):
             valid=unit.valid & np.isfinite(t),
         )
 
+    def scaled_tensions(
+        self, direction: FloatArray, length: FloatArray, tension: FloatArray
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """:meth:`scaled`'s tensions in closed form: t at both ends, horizontal t |u_xy|.
+
+        The unstretched length is :meth:`unstretched` (which a subclass may
+        override); see :meth:`CableModel.scaled_tensions`.
+        """
+        horizontal = tension * np.hypot(direction[..., 0], direction[..., 1])
+        return tension, tension, horizontal, self.unstretched(length, tension)
+
     def unstretched(self, length: FloatArray, tension: FloatArray) -> FloatArray:
         """Unstretched length of cables of path length ``length`` [m] at ``tension`` [N]."""
         return length

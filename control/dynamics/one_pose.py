@@ -13,7 +13,6 @@ come from one place.
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -32,33 +31,6 @@ from cablekit.robots.robot import CableRobot
 _EYE = np.eye(3)[:, None, :]
 
 
-class _Pose(NamedTuple):
-    """One pose's data: the anchors, attachments, lever arms and Jacobian, and tau."""
-
-    anchor: FloatArray
-    attach: FloatArray
-    lever: FloatArray
-    jt: FloatArray
-    tau: FloatArray
-    norm: float
-
-
-class _Solved(NamedTuple):
-    """What a one-pose solve found (the fields the result needs besides the pose)."""
-
-    tension: FloatArray
-    anchor_tension: FloatArray
-    horizontal: FloatArray
-    length: FloatArray
-    unstretched: FloatArray
-    err: float
-    iterations: int
-    parameters: FloatArray
-    platform_wrench: FloatArray
-    straight: FloatArray
-    first_order: FloatArray
-
-
 def _one_pose(
     robot: CableRobot,
     model: CableModel,
@@ -73,51 +45,23 @@ def _one_pose(
     pose: tuple[FloatArray, FloatArray, FloatArray, FloatArray],
 ) -> InverseDynamicsResult | None:
     """Inverse dynamics of one pose (``pose`` is ``robot.platform_pose(q)``), or None."""
-    A, B, lever, jt = pose
     tau = pin.rnea(robot.model, robot.scratch_data(), q, v, a)
     norm = math.sqrt(float(tau.dot(tau))) or 1.0
-    one = _Pose(A, B, lever, jt, tau, norm)
     if model.linear:  # forces t u: the linear solve is the answer
-        solved = _linear(model, one, lo, hi)
-    else:
-        solved = _nonlinear(model, one, lo, hi, start, tol, max_iterations)
-    if solved is None:
-        return None
-    return InverseDynamicsResult(
-        tensions=solved.tension[None],
-        anchor_tensions=solved.anchor_tension[None],
-        horizontal=solved.horizontal[None],
-        lengths=solved.length[None],
-        unstretched=solved.unstretched[None],
-        feasible=np.array([True]),
-        reason=Reasons([""]),
-        residual=np.array([solved.err / norm]),
-        iterations=np.array([solved.iterations]),
-        wrench=tau[None],
-        model=model.name,
-        parameters=np.array(solved.parameters, dtype=float)[None],
-        platform_wrench=solved.platform_wrench[None],
-        straight_tensions=solved.straight[None],
-        first_order_parameters=solved.first_order[None],
-        status=np.zeros(1, dtype=np.int8),
-    )
+        return _linear(model, pose, tau, norm, lo, hi)
+    return _nonlinear(model, pose, tau, norm, lo, hi, start, tol, max_iterations)
 
 
-def _within(
-    tension: FloatArray, anchor_tension: FloatArray, lo: FloatArray, hi: FloatArray
-) -> bool:
-    """True when both ends' tensions are within the bounds (no tolerance: the fast verdict)."""
-    los, his = lo.tolist(), hi.tolist()
-    if not all(low <= x <= high for x, low, high in zip(tension.tolist(), los, his)):
-        return False
-    return anchor_tension is tension or all(  # (the same array: one tension along the cable)
-        low <= y <= high for y, low, high in zip(anchor_tension.tolist(), los, his)
-    )
-
-
-def _linear(model: CableModel, pose: _Pose, lo: FloatArray, hi: FloatArray) -> _Solved | None:
+def _linear(
+    model: CableModel,
+    pose: tuple[FloatArray, FloatArray, FloatArray, FloatArray],
+    tau: FloatArray,
+    norm: float,
+    lo: FloatArray,
+    hi: FloatArray,
+) -> InverseDynamicsResult | None:
     """A linear model's tensions: one solve of the wrench balance."""
-    A, B, lever, jt, tau, norm = pose
+    A, B, lever, jt = pose
     m = len(A)
     d = A - B
     length = np.sqrt(np.einsum("mk,mk->m", d, d))
@@ -140,22 +84,23 @@ def _linear(model: CableModel, pose: _Pose, lo: FloatArray, hi: FloatArray) -> _
     tension, anchor_tension, horizontal, unstretched = tensions
     if not _within(tension, anchor_tension, lo, hi):
         return None
-    return _Solved(
-        tension, anchor_tension, horizontal, length, unstretched, err, 0, t, Wc.dot(t), t, t
-    )
+    ends = (tension, anchor_tension, horizontal, length, unstretched)
+    return _result(model, tau, norm, ends, err, 0, t, Wc.dot(t), t, t)
 
 
 def _nonlinear(
     model: CableModel,
-    pose: _Pose,
+    pose: tuple[FloatArray, FloatArray, FloatArray, FloatArray],
+    tau: FloatArray,
+    norm: float,
     lo: FloatArray,
     hi: FloatArray,
     start: InverseDynamicsResult | None,
     tol: float,
     max_iterations: int,
-) -> _Solved | None:
+) -> InverseDynamicsResult | None:
     """A nonlinear model's parameters: Newton from the first-order sag solution (or ``start``)."""
-    A, B, lever, jt, tau, norm = pose
+    A, B, lever, jt = pose
     m = len(A)
     d = A - B
     length = np.sqrt(np.einsum("mk,mk->m", d, d))
@@ -166,7 +111,8 @@ def _nonlinear(
     S[3:] = cross_matrices(lever).transpose(1, 0, 2)  # [lever_i]x per cable
     S6 = S.reshape(6, 3 * m)
     G = jt.dot(S6)
-    Wg = np.einsum("vmk,mk->vm", G.reshape(-1, m, 3), d) / length  # unit forces along d
+    G3 = G.reshape(-1, m, 3)  # per cable
+    Wg = np.einsum("vmk,mk->vm", G3, d) / length  # unit forces along d
     t, info = _solve_small(Wg, tau)
     if info:
         return None
@@ -181,17 +127,61 @@ def _nonlinear(
     floors = [2.0 * f for f in cables.minimum_parameter().tolist()]  # slack below these
     p = _start(start, t_first, lo, floors)
     cap = 1e4 * (norm + max(map(abs, t.tolist())))  # t is finite here
-    found = _newton(cables, G, tau, norm, p, floors, cap, tol, max_iterations)
+    found = _newton(cables, G, G3, tau, norm, p, floors, cap, tol, max_iterations)
     if found is None:
         return None
-    ends, err, iterations, p = found
-    if not _within(ends.tension, ends.anchor_tension, lo, hi):
+    e, err, iterations, p = found
+    if not _within(e.tension, e.anchor_tension, lo, hi):
         return None
-    wrench = S6.dot(ends.force.ravel())
-    return _Solved(
-        ends.tension, ends.anchor_tension, ends.horizontal, ends.length, ends.unstretched, err,
-        iterations, p, wrench, t, t_first,
-    )  # fmt: skip
+    ends = (e.tension, e.anchor_tension, e.horizontal, e.length, e.unstretched)
+    return _result(model, tau, norm, ends, err, iterations, p, S6.dot(e.force.ravel()), t, t_first)
+
+
+def _within(
+    tension: FloatArray, anchor_tension: FloatArray, lo: FloatArray, hi: FloatArray
+) -> bool:
+    """True when both ends' tensions are within the bounds (no tolerance: the fast verdict)."""
+    bounds = zip(tension.tolist(), lo.tolist(), hi.tolist())
+    if anchor_tension is tension:  # one tension along the cable
+        return all(low <= x <= high for x, low, high in bounds)
+    return all(
+        low <= x <= high and low <= y <= high
+        for (x, low, high), y in zip(bounds, anchor_tension.tolist())
+    )
+
+
+def _result(
+    model: CableModel,
+    tau: FloatArray,
+    norm: float,
+    ends: tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray],
+    err: float,
+    iterations: int,
+    parameters: FloatArray,
+    platform_wrench: FloatArray,
+    straight: FloatArray,
+    first_order: FloatArray,
+) -> InverseDynamicsResult:
+    """The one-pose result; ``ends``: the tensions at B and A, horizontal, length, unstretched."""
+    tension, anchor_tension, horizontal, length, unstretched = ends
+    return InverseDynamicsResult(
+        tensions=tension[None],
+        anchor_tensions=anchor_tension[None],
+        horizontal=horizontal[None],
+        lengths=length[None],
+        unstretched=unstretched[None],
+        feasible=np.array([True]),
+        reason=Reasons([""]),
+        residual=np.array([err / norm]),
+        iterations=np.array([iterations]),
+        wrench=tau[None],
+        model=model.name,
+        parameters=np.array(parameters, dtype=float)[None],
+        platform_wrench=platform_wrench[None],
+        straight_tensions=straight[None],
+        first_order_parameters=first_order[None],
+        status=np.zeros(1, dtype=np.int8),
+    )
 
 
 def _start(
@@ -213,6 +203,7 @@ def _start(
 def _newton(
     cables: CablesAt,
     G: FloatArray,
+    G3: FloatArray,
     tau: FloatArray,
     norm: float,
     p: FloatArray,
@@ -221,8 +212,10 @@ def _newton(
     tol: float,
     max_iterations: int,
 ) -> tuple[CableEnds | CableState, float, int, FloatArray] | None:
-    """Damped Newton on G F(p) = tau: the last ends, error, iterations and parameters."""
-    G3 = G.reshape(-1, len(p), 3)
+    """Damped Newton on G F(p) = tau: the last ends, error, iterations and parameters.
+
+    ``G3`` is G ``(nv, 3 m)`` as ``(nv, m, 3)``.
+    """
     # Newton's error after a step of relative size s is ~ s^2: after a step
     # with s^2 <= tol the iterate is expected to converge, and its
     # derivatives are computed only if it does not (the last state needs

@@ -17,9 +17,10 @@ whose state has per-pose work may also override ``at`` (a
 :class:`CablesAt`: the model at fixed end points, what one-pose solvers call).
 Solvers dispatch on what a model declares: ``linear = True`` with
 :meth:`~CableModel.scaled` (forces proportional to the parameter: one linear
-solve; closed forms of its tensions, :meth:`~CableModel.scaled_tensions`,
-are optional), ``holds = True`` with :meth:`~CableModel.held` (a force law for held
-cables, what forward kinematics and simulation need).
+solve), optionally with closed forms of its tensions
+(:meth:`~CableModel.scaled_tensions`, what a one-pose solve reads), and
+``holds = True`` with :meth:`~CableModel.held` (a force law for held cables,
+what forward kinematics and simulation need).
 
 ``state`` never raises for a per-sample numerical problem (a non-converged
 solve, a degenerate span): those entries get ``valid = False`` and NaN

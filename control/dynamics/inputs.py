@@ -8,7 +8,6 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
-from cablekit import validate
 from cablekit.arrays import FloatArray
 from cablekit.control.dynamics.result import CableModelKind, InverseDynamicsResult
 from cablekit.errors import ConfigurationError
@@ -111,7 +110,7 @@ def _bounds(
     robot: CableRobot, bounds: tuple[ArrayLike, ArrayLike] | None
 ) -> tuple[FloatArray, FloatArray]:
     """The tension bounds ``(m,)`` [N]: the spec's for None (no check needed), else validated."""
-    return robot.tension_bounds if bounds is None else validate.tension_bounds(robot, bounds)
+    return robot.tension_bounds if bounds is None else robot.check_tension_bounds(bounds)
 
 
 def _rnea(robot: CableRobot, qs: FloatArray, vs: FloatArray, acc: FloatArray) -> FloatArray:

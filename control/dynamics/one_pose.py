@@ -5,10 +5,10 @@ The same mathematics as the batched solve with a fraction of its overhead
 Python floats, a linear model's tensions come from its closed forms
 (``model.scaled_tensions``) and a nonlinear model is evaluated at fixed end
 points (``model.at``); for a handful of cables numpy's per-call overhead is
-most of the cost. Every function here returns None, handing the pose to the batched
-solve, whenever anything is out of the ordinary (a bound violated, a
-singular pose, an invalid cable state, no convergence), so that the reasons
-come from one place.
+most of the cost. Every function here returns None, handing the pose to the
+batched solve, whenever anything is out of the ordinary (a bound violated, a
+singular pose, an invalid cable state, a linear model without closed forms,
+no convergence), so that the reasons come from one place.
 """
 
 from __future__ import annotations

@@ -17,8 +17,6 @@ same as ``result.reason[k]``.
 
 from __future__ import annotations
 
-from collections.abc import Iterable
-
 
 class Reasons(list[str]):
     """Per-sample reasons, ``""`` where a sample succeeded.
@@ -26,9 +24,6 @@ class Reasons(list[str]):
     A list (``reasons[k]``, ``len``, iteration) that is also callable, so
     ``result.reason(k)`` reads as it does on every batch result.
     """
-
-    def __init__(self, reasons: Iterable[str] = ()) -> None:
-        super().__init__(reasons)
 
     def __call__(self, k: int) -> str:
         """The reason of sample ``k`` (``""`` where it succeeded)."""

@@ -124,7 +124,9 @@ def bench_modbus() -> None:
     server = holder["server"]
     port = server.transport.sockets[0].getsockname()[1]
     try:
-        with ModbusTensionSensor.tcp("127.0.0.1", port, timeout=0.5) as sensor:
+        # The simulated register never changes, which the sensor's frozen-reading check
+        # would refuse after 250 reads; the bench times the read, so it turns that check off.
+        with ModbusTensionSensor.tcp("127.0.0.1", port, timeout=0.5, frozen_after=None) as sensor:
             t_read = median_time(sensor.read, number=200)
     finally:
         asyncio.run_coroutine_threadsafe(server.shutdown(), loop).result(5)

@@ -22,7 +22,7 @@ from cablekit.control.forward.solver import Solver
 from cablekit.control.forward.straight import StraightSolver
 from cablekit.control.forward.warm import retry_from_previous, warm_solve
 from cablekit.errors import ConfigurationError
-from cablekit.kinematics.cables import CableModel, Catenary, Straight, cable_model
+from cablekit.kinematics.cables import CableModel, Catenary, cable_model
 from cablekit.robots.robot import CableRobot
 
 __all__ = ["FORWARD_TOL", "forward_kinematics", "solver_for"]
@@ -140,7 +140,7 @@ def solver_for(robot: CableRobot, name: str | CableModel) -> Solver:
     """
     check_platform(robot)
     model = cable_model(name, robot.cables)
-    if type(model) is Straight:
+    if model.rigid:
         if robot.num_cables < robot.nv:
             raise ConfigurationError(
                 f"{robot.name}: the straight inextensible model needs at least nv = "

@@ -190,6 +190,11 @@ class CableModel(ABC):
     #: True when the model has a force law for held cables (it implements
     #: :meth:`held`: elastic cables, catenaries).
     holds: ClassVar[bool] = False
+    #: True when a held cable's length is a constraint that fixes the pose by
+    #: geometry alone (weightless and inextensible: the straight model), so
+    #: forward kinematics solves lengths, not statics. A subclass that
+    #: overrides :meth:`scaled` (a different force law) must declare it again.
+    rigid: ClassVar[bool] = False
 
     @classmethod
     @abstractmethod
@@ -291,10 +296,12 @@ class CableModel(ABC):
         return None
 
     def __init_subclass__(cls, **kwargs: object) -> None:
-        """A class that overrides :meth:`scaled` alone gets the default :meth:`scaled_tensions`."""
+        """A class overriding :meth:`scaled` alone: the base `scaled_tensions` and `rigid`."""
         super().__init_subclass__(**kwargs)
         if "scaled" in vars(cls) and "scaled_tensions" not in vars(cls):
             setattr(cls, "scaled_tensions", CableModel.scaled_tensions)  # noqa: B010
+        if "scaled" in vars(cls) and "rigid" not in vars(cls):
+            cls.rigid = False
 
     def weight_share(self, anchor: ArrayLike, attach: ArrayLike) -> FloatArray:
         """Weight each cable hangs on its attachment to first order in the sag, ``(..., m)`` [N].

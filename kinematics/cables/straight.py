@@ -34,6 +34,7 @@ class Straight(CableModel):
 
     name = "straight"
     linear = True
+    rigid = True
 
     @classmethod
     def from_cables(cls, cables: Sequence[Cable]) -> Straight:
@@ -139,6 +140,7 @@ class Elastic(Straight):
 
     name = "elastic"
     holds = True
+    rigid = False
 
     def __init__(
         self,

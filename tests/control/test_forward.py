@@ -490,3 +490,21 @@ def test_the_seed_poses_are_unstable_catenary_equilibria(cdpr):
     fk = forward_kinematics(cdpr, lengths, cable_model="catenary")
     _consistent(fk)
     assert _names(fk) == ["UNSTABLE"] and fk.converged[0] and fk.reason(0) == ""
+
+
+def test_a_new_force_law_on_straight_cables_is_not_solved_as_rigid_geometry():
+    """A Straight subclass with its own ``scaled`` is not ``rigid``: no silent straight answer."""
+    from cablekit.errors import CableModelError
+    from cablekit.kinematics.cables import Straight
+
+    class Lossy(Straight):
+        name = "lossy-fk"
+
+        def scaled(self, unit, tension):
+            state = super().scaled(unit, tension)
+            return state._replace(anchor_tension=1.02 * state.tension)
+
+    robot = cablekit.load_robot("cogiro8")
+    lengths = robot.cable_lengths(robot.neutral())
+    with pytest.raises(CableModelError, match="'lossy-fk' is not a cable model with a force law"):
+        forward_kinematics(robot, lengths, cable_model=Lossy())

@@ -145,3 +145,22 @@ def test_models_declare_what_they_can_do():
     ):
         Catenary([3.7]).scaled(Straight().state(np.ones((1, 3)), np.zeros((1, 3)), 1.0), 1.0)
     assert sorted(k for k, c in CABLE_MODELS.items() if c.holds) == ["catenary", "elastic"]
+
+
+def test_only_the_straight_model_is_rigid():
+    """``rigid`` (the length fixes the pose) is declared, and a new force law must declare it again."""
+    from cablekit.kinematics.cables import Catenary, Elastic, Straight
+
+    assert Straight.rigid and not Elastic.rigid and not Catenary.rigid
+
+    class Lossy(Straight):
+        name = "lossy-test"
+
+        def scaled(self, unit, tension):
+            state = super().scaled(unit, tension)
+            return state._replace(anchor_tension=1.02 * state.tension)
+
+    class StillRigid(Lossy):
+        rigid = True
+
+    assert not Lossy.rigid and StillRigid.rigid

@@ -1,6 +1,7 @@
 """RigConfig: the rig's configuration as one value, and the three ways to build a rig from it."""
 
 import dataclasses
+import inspect
 
 import numpy as np
 import pytest
@@ -97,3 +98,12 @@ def test_from_config_and_the_explicit_constructor_build_the_rig_from_spec_does()
             poller.wait_ready(5.0)
         by_hand.tick(1e-3)
         assert by_hand.read().travel.shape == (12,)
+
+
+def test_rig_from_spec_takes_exactly_the_config_options():
+    """``Rig.from_spec`` spells out ``RigConfig.from_spec``'s options: same names, kinds, defaults."""
+    rig = inspect.signature(Rig.from_spec).parameters
+    config = inspect.signature(RigConfig.from_spec).parameters
+    assert [(p.name, p.kind, p.default) for p in rig.values()] == [
+        (p.name, p.kind, p.default) for p in config.values()
+    ]
